@@ -1,0 +1,2 @@
+"""synth: certified gain synthesis for observer-based leader-following consensus."""
+__version__ = "0.1.0"

@@ -1,0 +1,69 @@
+"""Validation helpers shared by the entry points of :mod:`synth`.
+
+Each helper raises :class:`~synth.exceptions.InputError` with a message that names the
+offending quantity and value.
+"""
+
+import math
+import numbers
+
+import numpy as np
+
+from .exceptions import InputError
+
+__all__ = [
+    "real_number",
+    "positive_number",
+    "nonnegative_number",
+    "positive_integer",
+    "sampling_bounds",
+]
+
+
+def real_number(value, name):
+    """Return ``value`` as a finite ``float`` or raise :class:`InputError` naming ``name``."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
+        raise InputError(f"{name} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise InputError(f"{name} must be finite, got {value!r}")
+    return value
+
+
+def positive_number(value, name):
+    """Return ``value`` as a finite ``float`` > 0."""
+    value = real_number(value, name)
+    if value <= 0:
+        raise InputError(f"{name} must be > 0, got {value!r}")
+    return value
+
+
+def nonnegative_number(value, name):
+    """Return ``value`` as a finite ``float`` >= 0."""
+    value = real_number(value, name)
+    if value < 0:
+        raise InputError(f"{name} must be >= 0, got {value!r}")
+    return value
+
+
+def positive_integer(value, name):
+    """Return ``value`` as an ``int`` >= 1 (booleans and non-integral floats are refused)."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Integral, np.integer)):
+        raise InputError(f"{name} must be a positive integer, got {value!r}")
+    if value < 1:
+        raise InputError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def sampling_bounds(tau_m, tau_M):
+    """Validate the sampling bounds of (2.12), ``0 <= tau_m < tau_M``.
+
+    Returns
+    -------
+    tau_m, tau_M : float
+    """
+    tau_M = positive_number(tau_M, "tau_M")
+    tau_m = nonnegative_number(tau_m, "tau_m")
+    if tau_m >= tau_M:
+        raise InputError(f"tau_m must be < tau_M, got tau_m = {tau_m!r} >= tau_M = {tau_M!r}")
+    return tau_m, tau_M

@@ -1,0 +1,211 @@
+"""Human-readable reports of Theorem 24 and Theorem 29 results."""
+
+import numpy as np
+
+from .constants import CONSTANT_NAMES
+from .formulas import get_formula_set
+
+__all__ = ["format_theorem24", "format_theorem29", "format_number", "compare_thesis_gains"]
+
+
+def format_number(x, digits=6):
+    """``x`` with ``digits`` significant digits (``None`` prints as 'not established')."""
+    if x is None:
+        return "not established"
+    x = float(x)
+    if x == int(x) and abs(x) < 1e6:
+        return str(int(x))
+    return f"{x:.{digits}g}"
+
+
+def _vector(values, per_line=5, digits=6):
+    items = [format_number(v, digits) for v in values]
+    lines = []
+    for k in range(0, len(items), per_line):
+        lines.append(", ".join(items[k:k + per_line]))
+    if len(items) > 40:
+        return f"[{', '.join(items[:10])}, ... ({len(items)} entries)]"
+    return "[" + (",\n           ".join(lines)) + "]"
+
+
+def _matrix(M):
+    M = np.asarray(M)
+    return "[" + ", ".join("[" + ", ".join(format_number(v) for v in row) + "]" for row in M) + "]"
+
+
+def _graph_lines(summary, mmatrix=True):
+    pinned = ", ".join(str(i) for i in summary["pinned"])
+    tree = "yes" if summary["spanning_tree"] else "NO"
+    lines = [
+        f"Graph {summary['name']}: {summary['followers']} followers, {summary['edges']} edges, "
+        f"leader -> follower{'s' if len(summary['pinned']) > 1 else ''} {pinned}",
+        f"  directed spanning tree rooted at the leader (Assumption 19): {tree}",
+    ]
+    if mmatrix:
+        lines.append("  H = L + B is a nonsingular M-matrix (Lemma 18): yes")
+    return lines
+
+
+def _formula_ref(formulas, name):
+    return " ".join(get_formula_set(formulas)[name].refs)
+
+
+def _constants_lines(values, formulas):
+    lines = []
+    names = list(CONSTANT_NAMES)
+    width = max(len(n) for n in names)
+    for n in names:
+        lines.append(f"  {n:<{width}}  {_formula_ref(formulas, n):<8} = {format_number(values[n])}")
+    return lines
+
+
+def compare_thesis_gains(result, example):
+    """Lines comparing the gains the thesis simulates with against the certified region."""
+    if example is None or not example.gains:
+        return []
+    lines = ["", "Gains the thesis simulates with (for comparison)"]
+    for g in example.gains:
+        inside = result.is_admissible(g["theta"], g["lambda"], g["cbar"])
+        v = result.values
+        lines.append(
+            f"  theta = {format_number(g['theta'])}, lambda = {format_number(g['lambda'])}, "
+            f"cbar = {format_number(g['cbar'])}: "
+            + ("inside the certified region" if inside else
+               f"outside (theta/theta_max = {format_number(g['theta'] / v['theta_max'], 3)}, "
+               f"lambda/lambda_max = {format_number(g['lambda'] / v['lambda_max'], 3)}, "
+               f"cbar/cbar_min = {format_number(g['cbar'] / v['cbar_min'], 3)})")
+        )
+    return lines
+
+
+def _omega_lines(omega, values, label="Omega"):
+    lines = [
+        f"{label} (Lemma 14; method {omega.method}; verified independently: "
+        f"lambda_min(H^T Omega + Omega H) = {format_number(values['rho'])}, "
+        f"{format_number(omega.margin, 3)} of its norm)",
+        f"  omega     = {_vector(omega.omega)}",
+        f"  rho (2.15) = {format_number(values['rho'])}, omega_max (2.13) = "
+        f"{format_number(values['omega_max'])}, omega_min (2.14) = "
+        f"{format_number(values['omega_min'])}",
+        f"  h_max (2.16) = {format_number(values['h_max'])}, ||H||_2 = "
+        f"{format_number(values['H_norm'])}",
+    ]
+    if omega.baseline and omega.gain is not None:
+        lines.append(
+            f"  shape and scale chosen to maximise epsilon*: {format_number(omega.objective, 4)} "
+            f"against {format_number(omega.baseline['objective'], 4)} for the plain "
+            f"{omega.baseline['method']} solution (x{format_number(omega.gain, 4)})"
+        )
+    return lines
+
+
+def _matrix_lines(result):
+    mats = result.matrices
+    rejected = "; ".join(
+        f"{_matrix(np.array(X.tolist(), dtype=float))}: {', '.join(r)}" for X, r in mats.rejected_Q
+    )
+    lines = [
+        "Observer and controller matrices (exact, m = 1 blocks; the m-dimensional ones are "
+        "these ⊗ I_m)",
+        f"  P   (A.2) = {_matrix(np.array(mats.P_exact.tolist(), dtype=float))}   "
+        f"K_o = P^-1 C^T = {_matrix(np.array(mats.K_o_exact.tolist(), dtype=float))}",
+        f"  Q   (A.3) = {_matrix(np.array(mats.Q_exact.tolist(), dtype=float))}   "
+        f"K_c = B^T Q    = {_matrix(np.array(mats.K_c_exact.tolist(), dtype=float))}",
+    ]
+    if rejected:
+        lines.append(f"  other solutions of (A.3), rejected: {rejected}")
+    return lines
+
+
+def format_theorem24(result, example=None):
+    """The report of ``synth gains`` for one graph."""
+    v = result.values
+    f = result.formulas
+    out = [f"synth gains: Theorem 24 (fixed topology), formula set '{f}'", ""]
+    out += _graph_lines(result.network.summary())
+    out.append(
+        f"Sampling: tau_m = {format_number(result.tau_m)} s, tau_M = {format_number(result.tau_M)}"
+        f" s; leader input bound delta0 = {format_number(result.delta0)}; dimension m = "
+        f"{result.dimension}"
+    )
+    out.append("")
+    out += _omega_lines(result.omega, v)
+    out.append("")
+    out += _matrix_lines(result)
+    out += ["", f"Constants (Appendix A) at cbar = {format_number(v['cbar'])}"]
+    out += _constants_lines(v, f)
+    out += [
+        f"  epsilon*    (Step 5)   = {format_number(v['epsilon_star'])}",
+        f"  varrho      (Lemma 16) = {format_number(v['varrho'])}",
+        f"  varrho_bar  (A.43)     = {format_number(v['varrho_bar'])}",
+        f"  beta        (A.52)     = {format_number(v['beta'])}",
+        "",
+        "Admissible region (Theorem 24)",
+        f"  cbar   >= cbar_min = omega_max/rho = {format_number(v['cbar_min'])}      (2.22)",
+        f"  theta  <  theta_max = varrho_bar/tau_M = {format_number(v['theta_max'])}      (2.20)",
+        f"  lambda <  epsilon* theta  (at most {format_number(v['lambda_max'])} at theta_max)"
+        "      (2.21)",
+        "",
+        f"Recommended gains ({int(round((1 - result.gains['theta'] / v['theta_max']) * 100))} % "
+        "inside each strict bound)",
+        f"  theta = {format_number(result.gains['theta'])}, lambda = "
+        f"{format_number(result.gains['lambda'])}, cbar = {format_number(result.gains['cbar'])}",
+        "",
+        "Guarantees (2.23): sum_i ||e_i(t)|| <= alpha exp(-lambda t / 8) + beta delta0 / lambda",
+        f"  decay rate lambda/8 = {format_number(v['decay_rate'])} 1/s",
+        f"  ultimate bound beta delta0/lambda = {format_number(v['ultimate_bound'])}"
+        + ("  (exponential consensus: delta0 = 0)" if result.delta0 == 0 else ""),
+    ]
+    out += compare_thesis_gains(result, example)
+    for note in result.notes:
+        out.append(f"Note: {note}")
+    return "\n".join(out)
+
+
+def format_theorem29(result):
+    """The report of ``synth gains`` for a switching set."""
+    v = result.values
+    f = result.formulas
+    out = [f"synth gains: Theorem 29 (switching set of {len(result.networks)} graphs), "
+           f"formula set '{f}'", ""]
+    out.append(
+        f"Sampling: tau_m = {format_number(result.tau_m)} s, tau_M = {format_number(result.tau_M)}"
+        f" s; dimension m = {result.dimension}; leader input u0 = 0 assumed (Theorem 29)"
+    )
+    for net, om, g in zip(result.networks, result.omegas, result.per_graph):
+        out.append("")
+        out += _graph_lines(net.summary())
+        out += ["  " + line for line in _omega_lines(om, g, label=f"Omega^{net.name}")]
+        out.append(f"  epsilon* = {format_number(g['epsilon_star'])}, varrho_bar = "
+                   f"{format_number(g['varrho_bar'])}, k1 = {format_number(g['k1'])}, k4 = "
+                   f"{format_number(g['k4'])}, k5 = {format_number(g['k5'])}")
+    out += [
+        "",
+        "P (A.2) = [[1, -1], [-1, 2]], Q (A.3) = [[1, 1], [1, 2]], K_o = [[2], [1]], "
+        "K_c = [[1, 2]] (m = 1 blocks)",
+        "",
+        "Admissible region (Theorem 29)",
+        f"  cbar   >= max_p omega_max^p / min_p rho^p = {format_number(v['cbar_min_switching'])}"
+        "      (2.33)",
+        f"  theta  <  varrho_bar/tau_M = {format_number(v['theta_max'])}      (2.31)",
+        f"  lambda <  epsilon* theta with epsilon* = min_p epsilon*^p = "
+        f"{format_number(v['epsilon_star'])} (at most {format_number(v['lambda_max'])})"
+        "      (2.32)",
+        "",
+        "Recommended gains",
+        f"  theta = {format_number(result.gains['theta'])}, lambda = "
+        f"{format_number(result.gains['lambda'])}, cbar = {format_number(result.gains['cbar'])}",
+        "",
+        "Switching constants at these gains",
+        f"  beta_bar (B.4) = {format_number(v['beta_bar'])}, beta = sqrt(beta_bar) (B.5) = "
+        f"{format_number(v['beta_switch'])}",
+        f"  Lemma 16: c (A.39) = {format_number(v['lemma16_c'])}, nu = "
+        f"{format_number(v['lemma16_nu'])}, kappa = {format_number(v['lemma16_kappa'])}",
+        f"  K (B.3) = {format_number(v['K_switch'])}",
+        f"  average dwell time threshold (2.34): tau_a > (8 ln(beta K) - 1)/lambda = "
+        f"{format_number(v['adt_threshold'])} s",
+        f"  decay rate between switchings lambda/8 = {format_number(v['lam'] / 8)} 1/s",
+    ]
+    for note in result.notes:
+        out.append(f"Note: {note}")
+    return "\n".join(out)

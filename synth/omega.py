@@ -29,8 +29,9 @@ Methods (``method=`` registry :data:`OMEGA_METHODS`)
     ``t``, so for the thesis objective the value along the search is bounded below by a
     log-concave (unimodal) function of ``t`` with the same maximum; a coarse grid over
     ``log10 t`` followed by a golden-section refinement finds it.  Each SDP is solved once
-    per ``t`` from one parametrised cvxpy problem (built once, DPP), every candidate is re-evaluated with an independent eigenvalue
-    computation, and the scale is then optimised by a one-dimensional search.
+    per ``t`` from one parametrised cvxpy problem (built once, DPP), every candidate is
+    re-evaluated with an independent eigenvalue computation, and the scale is then optimised
+    by a one-dimensional search.
 ``"closed-form"``
     The M-matrix construction ``Ω = diag(y_i / x_i)`` with ``H x = 1`` and ``H^T y = 1``: with
     ``X = diag(x)``, ``X (H^T Ω + Ω H) X = G + G^T`` where ``G = diag(y) H X`` is a Z-matrix

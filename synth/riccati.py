@@ -70,6 +70,21 @@ def _symmetric_unknowns(prefix):
     return sp.Matrix([[a, b], [b, c]]), (a, b, c)
 
 
+def _all_solutions(equations, unknowns):
+    """Every (complex) solution of the three scalar equations of a symmetric 2 x 2 equation.
+
+    ``sympy.solve_poly_system`` computes a lexicographic Groebner basis, so for a
+    zero-dimensional system it returns all solutions (it refuses systems with infinitely many).
+    """
+    import sympy as sp
+
+    polys = [equations[0, 0], equations[0, 1], equations[1, 1]]
+    sols = sp.solve_poly_system(polys, *unknowns)
+    if sols is None:
+        raise RuntimeError("the matrix equation has no isolated solutions")
+    return [dict(zip(unknowns, sol)) for sol in sols]
+
+
 def _classify(X, closed_loop):
     """Return the reasons (possibly none) why ``X`` is not the wanted solution."""
     import sympy as sp
@@ -98,12 +113,11 @@ def solve_P():
     solutions : tuple of (sympy.Matrix, tuple of str)
         Every solution found with the reasons it is rejected (empty for ``P``).
     """
-    import sympy as sp
 
     A, B, C = _symbolic_system()
     X, unknowns = _symmetric_unknowns("p")
     equations = X + A.T * X + X * A - C.T * C  # (A.2)
-    sols = sp.solve([equations[0, 0], equations[0, 1], equations[1, 1]], unknowns, dict=True)
+    sols = _all_solutions(equations, unknowns)
     classified = []
     for sol in sols:
         candidate = X.subs(sol)
@@ -137,7 +151,7 @@ def solve_Q():
     A, B, C = _symbolic_system()
     X, unknowns = _symmetric_unknowns("q")
     equations = X + X * A + A.T * X - X * B * B.T * X  # (A.3)
-    sols = sp.solve([equations[0, 0], equations[0, 1], equations[1, 1]], unknowns, dict=True)
+    sols = _all_solutions(equations, unknowns)
     classified = []
     for sol in sols:
         candidate = X.subs(sol)

@@ -1,0 +1,1 @@
+"""sim_validate: exact closed-loop simulation under asynchronous sampling."""

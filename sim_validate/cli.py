@@ -1,0 +1,306 @@
+"""Command-line interface ``sim-validate`` (a thin layer over :mod:`sim_validate`).
+
+``sim-validate run SCENARIO [--seed N] [--out DIR] [--json] [--trajectory FILE.csv]``
+    Simulate a scenario (a file or an embedded scenario's name), write the figures and
+    ``summary.json`` into DIR (default ``sim-out/NAME``) and print the summary.
+``sim-validate validate GRAPH --theta T --lambda L --cbar C --tau-M S [--runs N]``
+    Many seeded runs with random schedules and initial states; convergence statistics.
+``sim-validate examples [NAME]``
+    List the embedded scenarios, or print one.
+
+Exit status: 0 on success, 2 for bad input (one line on stderr), 3 when the runs of ``validate``
+do not all pass or a run diverges, 1 for an unexpected internal error.
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+from synth.exceptions import EXIT_INPUT, InputError, SynthError
+
+__all__ = ["get_parser", "main"]
+
+#: Exit status when a simulation diverges or validation runs fail.
+EXIT_FAILED = 3
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _finite(text):
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
+    return value
+
+
+def _positive(text):
+    value = _finite(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0: {text!r}")
+    return value
+
+
+def _count(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1: {text!r}")
+    return value
+
+
+def _seed(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
+    return value
+
+
+def get_parser():
+    parser = _Parser(prog="sim-validate", description="Exact closed-loop simulation of "
+                     "observer-based leader-following consensus under asynchronous sampling.")
+    sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
+    sub.required = True
+    run = sub.add_parser("run", help="simulate one scenario")
+    run.add_argument("scenario", metavar="SCENARIO", help="scenario file or embedded name")
+    run.add_argument("--seed", type=_seed, help="override the sampling seed and, for random "
+                     "initial states, the initial-state seed")
+    run.add_argument("--out", metavar="DIR", help="output folder (default sim-out/NAME)")
+    run.add_argument("--no-plots", action="store_true", help="write no figures")
+    run.add_argument("--json", action="store_true", help="print the summary as JSON")
+    run.add_argument("--trajectory", metavar="FILE.csv",
+                     help="write t,agent,r1..rm,v1..vm at the output instants")
+    run.add_argument("--method", choices=("exact", "ode"), default="exact",
+                     help="exact propagation (default) or the solve_ivp reference")
+    run.set_defaults(handler=_cmd_run)
+
+    val = sub.add_parser("validate", help="many seeded runs of one configuration")
+    val.add_argument("graph", metavar="GRAPH", help="graph file or embedded example")
+    val.add_argument("--theta", type=_positive, required=True)
+    val.add_argument("--lambda", dest="lam", type=_positive, required=True)
+    val.add_argument("--cbar", type=_positive, required=True)
+    val.add_argument("--tau-M", dest="tau_M", type=_positive, required=True)
+    val.add_argument("--tau-m", dest="tau_m", type=_finite, default=0.0)
+    val.add_argument("--runs", type=_count, default=100)
+    val.add_argument("--duration", type=_positive, default=20.0)
+    val.add_argument("--output-dt", type=_positive, default=0.05)
+    val.add_argument("--seed", type=_seed, default=0)
+    val.add_argument("--v0", type=_finite, default=0.0, help="leader velocity (m = 1)")
+    val.add_argument("--tolerance", type=_positive, default=1e-3,
+                     help="pass when final error <= tolerance x max error (default 1e-3)")
+    val.add_argument("--jobs", type=_count, default=None, help="worker processes (default: "
+                     "all cores)")
+    val.add_argument("--no-bound", action="store_true",
+                     help="skip the Theorem 24 certificate and the (2.23) check")
+    val.add_argument("--json", action="store_true")
+    val.set_defaults(handler=_cmd_validate)
+
+    ex = sub.add_parser("examples", help="list the embedded scenarios, or print one")
+    ex.add_argument("name", nargs="?")
+    ex.add_argument("--json", action="store_true")
+    ex.set_defaults(handler=_cmd_examples)
+    return parser
+
+
+def _bound_check(sc, result):
+    """The (2.23) check for a fixed-topology run (None for switching)."""
+    if len(sc.networks) > 1:
+        return {"applies": False, "reason": "switching topology: (2.23) is the fixed-topology "
+                "bound of Theorem 24"}
+    if result.diverged:
+        return {"applies": False, "reason": "the run diverged"}
+    from synth.theorem24 import theorem24
+
+    from .lyapunov import bound_2_23
+
+    thm = theorem24(sc.network, sc.tau_M, tau_m=sc.tau_m, delta0=sc.delta0, dimension=sc.m)
+    check = bound_2_23(result, thm).as_dict()
+    if not check["applies"]:
+        check["reason"] = ("the gains are outside the region Theorem 24 certifies "
+                           f"(theta_max = {thm.values['theta_max']:.3g}); evaluated for "
+                           "falsification only")
+    return check
+
+
+def _cmd_run(args, out):
+    from .examples import resolve_scenario
+    from .simulate import simulate
+
+    sc = resolve_scenario(args.scenario, seed=args.seed)
+    result = simulate(sc, method=args.method)
+    summary = {"scenario": sc.name, "graph": [n.name for n in sc.networks],
+               "gains": sc.gains.as_dict(), "tau_m": sc.tau_m, "tau_M": sc.tau_M,
+               "seed": sc.seed, "leader_input": sc.leader_input.describe(),
+               "delta0": sc.delta0, "formation": sc.formation.describe(),
+               **result.summary()}
+    summary["bound_2_23"] = _bound_check(sc, result)
+    out_dir = Path(args.out) if args.out else Path("sim-out") / sc.name
+    written = []
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        if not args.no_plots:
+            from .plots import write_all
+
+            written = [str(p) for p in write_all(result, out_dir)]
+        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True))
+        written.append(str(out_dir / "summary.json"))
+        if args.trajectory:
+            result.write_trajectory_csv(args.trajectory)
+            written.append(args.trajectory)
+    except OSError as exc:
+        raise InputError(f"cannot write output: {exc}") from None
+    summary["written"] = written
+    if args.json:
+        out.write(json.dumps(summary, indent=2) + "\n")
+    else:
+        out.write(_format_summary(summary))
+    return EXIT_FAILED if result.diverged else 0
+
+
+def _fmt(x):
+    if x is None:
+        return "-"
+    if isinstance(x, float):
+        return f"{x:.4g}"
+    return str(x)
+
+
+def _format_summary(s):
+    lines = [f"sim-validate run: {s['scenario']} ({', '.join(s['graph'])}, {s['followers']} "
+             f"followers, m = {s['dimension']}, method {s['method']})",
+             f"  gains theta = {_fmt(s['gains']['theta'])}, lambda = "
+             f"{_fmt(s['gains']['lambda'])}, cbar = {_fmt(s['gains']['cbar'])}; tau in "
+             f"({_fmt(s['tau_m'])}, {_fmt(s['tau_M'])}) s, seed {s['seed']}; {s['samples']} "
+             f"samples; leader input {s['leader_input']}; formation {s['formation']}"]
+    if s["diverged"]:
+        lines.append(f"  DIVERGED at t = {s['diverged_at']:.6g} s")
+    lines += [
+        f"  final tracking error sum_i ||e_i|| = {_fmt(s['final_tracking_error'])} "
+        f"(max {_fmt(s['max_tracking_error'])}); final position error "
+        f"{_fmt(s['final_position_error'])}, velocity error {_fmt(s['final_velocity_error'])}",
+        f"  estimation error: final {_fmt(s['final_estimation_error'])}, max "
+        f"{_fmt(s['max_estimation_error'])}",
+        f"  estimated decay rate {_fmt(s['decay_rate'])} 1/s",
+    ]
+    b = s["bound_2_23"]
+    if b.get("worst_ratio") is not None:
+        lines.append(f"  bound (2.23): worst observed/claimed = {_fmt(b['worst_ratio'])} at t = "
+                     f"{_fmt(b['worst_time'])} s "
+                     + ("(certified gains)" if b["applies"] else f"({b['reason']})"))
+    else:
+        lines.append(f"  bound (2.23): not evaluated ({b.get('reason')})")
+    lines.append(f"  simulated in {s['seconds']:.3f} s; wrote {len(s.get('written', []))} files")
+    for path in s.get("written", []):
+        lines.append(f"    {path}")
+    return "\n".join(lines) + "\n"
+
+
+def _cmd_validate(args, out):
+    from synth.examples import resolve_graphs
+
+    from .model import Gains
+    from .validate import validate
+
+    graphs = resolve_graphs(args.graph)
+    if len(graphs) != 1:
+        raise InputError(f"{args.graph}: validate takes one graph, not a switching set")
+    network = graphs[0][0]
+    network.check_spanning_tree()
+    if not 0 <= args.tau_m < args.tau_M:
+        raise InputError(f"tau_m must be in [0, tau_M), got tau_m = {args.tau_m}, "
+                         f"tau_M = {args.tau_M}")
+    gains = Gains(args.theta, args.lam, args.cbar)
+    bound = None
+    if not args.no_bound:
+        from synth.theorem24 import theorem24
+
+        from .lyapunov import bound_constants
+
+        bound = bound_constants(theorem24(network, args.tau_M, tau_m=args.tau_m), gains)
+    report = validate(network, gains, args.tau_M, args.tau_m, runs=args.runs,
+                      duration=args.duration, output_dt=args.output_dt, seed=args.seed,
+                      leader_v0=args.v0, tolerance=args.tolerance, jobs=args.jobs, bound=bound)
+    d = report.as_dict()
+    d.update(graph=network.name, gains=gains.as_dict(), tau_M=args.tau_M, tau_m=args.tau_m,
+             duration=args.duration, seed=args.seed,
+             certified=bool(bound and bound["applies"]))
+    if args.json:
+        out.write(json.dumps(d, indent=2) + "\n")
+    else:
+        out.write(
+            f"sim-validate validate: {network.name}, theta = {args.theta:g}, lambda = "
+            f"{args.lam:g}, cbar = {args.cbar:g}, tau in ({args.tau_m:g}, {args.tau_M:g}) s\n"
+            f"  {report.passed}/{report.runs} runs passed (final error <= {args.tolerance:g} x "
+            f"max, {args.duration:g} s each)\n"
+            f"  worst final error {report.worst_final_error:.4g}; decay rate: worst "
+            f"{report.worst_decay_rate:.4g} 1/s, median {report.median_decay_rate:.4g} 1/s\n"
+            + (f"  bound (2.23) (certified gains): worst observed/claimed "
+               f"{report.bound['worst_ratio']:.4g}, {report.bound['violations']} violations\n"
+               if report.bound else "  bound (2.23): gains not certified by Theorem 24\n")
+            + "".join(f"  failed: run {f['run']} (sampling seed {f['sampling_seed']}, initial "
+                      f"seed {f['initial_seed']}), final error {f['final_error']:.3g}\n"
+                      for f in report.failures[:10])
+            + f"  {report.seconds:.1f} s on {report.jobs} process"
+            f"{'es' if report.jobs > 1 else ''}\n")
+    return 0 if report.passed == report.runs else EXIT_FAILED
+
+
+def _cmd_examples(args, out):
+    from .examples import load_example_scenario, scenario_names, scenario_text
+
+    if args.name:
+        out.write(scenario_text(args.name))
+        return 0
+    rows = []
+    for name in scenario_names():
+        sc = load_example_scenario(name)
+        rows.append({"name": name, "description": sc.description,
+                     "figures": sc.thesis.get("figures"), "graph": [n.name for n in sc.networks]})
+    if args.json:
+        out.write(json.dumps(rows, indent=2) + "\n")
+        return 0
+    width = max(len(r["name"]) for r in rows)
+    for r in rows:
+        out.write(f"{r['name']:<{width}}  {r['description']}\n")
+    return 0
+
+
+def main(argv=None):
+    """Run ``sim-validate`` and return the exit status."""
+    parser = get_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.handler(args, sys.stdout)
+    except SynthError as exc:
+        print(f"sim-validate {args.command}: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
+    except KeyboardInterrupt:
+        print("sim-validate: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if os.environ.get("SYNTH_DEBUG"):
+            raise
+        print(f"sim-validate {args.command}: internal error: {type(exc).__name__}: {exc} "
+              "(set SYNTH_DEBUG=1 for a traceback)", file=sys.stderr)
+        return 1
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

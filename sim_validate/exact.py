@@ -1,0 +1,368 @@
+"""Exact event-driven propagation of the closed loop (2.17)–(2.19) / (3.5)–(3.7).
+
+Why it is exact
+---------------
+Between two sampling events the closed loop is linear with exponential inputs, and better: it
+is *triangular*.  In the formation coordinates of :mod:`sim_validate.model` a link's observer
+``(r̂', v̂', p)`` obeys ``ṗ = -2θ p``, ``v̂̇' = -θ² p``, ``r̂̇' = v̂' - 2θ p`` — it sees the rest of
+the loop only when it is sampled — and follower ``i`` obeys ``ṙ' = v'``,
+``v̇' = -c̄ (λ² R + 2 λ V)``, where ``(R, V, P) = Σ_l w_l (r̂'_l, v̂'_l, p_l)`` over ``i``'s links
+evolves like a single observer.  With ``z = -2θ s`` and the exponential-integrator functions
+``φ_k(z) = Σ_n z^n/(n+k)!`` (``I_k(s) = s^k φ_k(z) = ∫_0^s (s-σ)^{k-1}/(k-1)! e^{-2θσ} dσ``)
+the exact flow over a step ``s`` is
+
+.. math::
+
+    P(s) &= e^{z} P_0,\\quad V(s) = V_0 - θ^2 I_1 P_0,\\quad
+    R(s) = R_0 + s V_0 - (2θ I_1 + θ^2 I_2) P_0,\\\\
+    v(s) &= v_0 - c̄λ^2 [R_0 s + V_0 s^2/2 - (2θ I_2 + θ^2 I_3) P_0]
+           - 2c̄λ [V_0 s - θ^2 I_2 P_0],\\\\
+    r(s) &= r_0 + v_0 s - c̄λ^2 [R_0 s^2/2 + V_0 s^3/6 - (2θ I_3 + θ^2 I_4) P_0]
+           - 2c̄λ [V_0 s^2/2 - θ^2 I_3 P_0].
+
+The double-integrator and observer blocks are defective (Jordan blocks), so no eigenvector
+decomposition is used: the ``φ_k`` are evaluated by a Taylor series (|z| < 1/2, upward
+recurrence ``φ_k = 1/k! + z φ_{k+1}``, which is stable there) or from ``expm1`` with the
+downward recurrence ``φ_{k+1} = (φ_k - 1/k!)/z`` (|z| >= 1/2).  They are accurate
+to a few ulps for every θ s, including the tiny θ that Theorem 24 certifies.
+
+A sample of link ``(i, j)`` touches one predictor only: ``p ← r̂'_ij - r'_j`` and, through the
+aggregate, ``P_i += w_l Δp`` — a rank-one update of the state.  Each event therefore costs the
+propagation of the receiver and the sender to the event time (two closed-form updates of five
+numbers per spatial component) and of the link itself; agents that are not involved are left
+alone and brought up to date lazily.  States at the output instants are reconstructed afterwards,
+vectorised, from the logged post-event states by the same closed form.  The spatial components
+are independent (everything is ``⊗ I_m``) and are propagated one after the other.
+"""
+
+import math
+
+import numpy as np
+
+__all__ = ["phi_functions", "phi_functions_array", "ExactLog", "run_exact",
+           "DIVERGENCE_FACTOR"]
+
+#: A state whose magnitude exceeds this multiple of the initial scale is declared diverged.
+DIVERGENCE_FACTOR = 1e10
+
+_INV_FACT = [1.0 / math.factorial(k) for k in range(30)]
+#: Taylor terms of φ_4 for |z| < 1/2 (remainder < 2^-12/16! ≈ 1e-17, below an ulp of φ_4).
+_TAYLOR_TERMS = 12
+
+
+def phi_functions(z):
+    """``(e^z, φ_1(z), φ_2(z), φ_3(z), φ_4(z))`` for a real ``z <= 0`` (pure Python floats).
+
+    For ``|z| < 1/2`` φ_4 is the Taylor polynomial of degree 11 (remainder below
+    ``2^-12 / 16! < 2e-17``, i.e. under an ulp of φ_4 >= 1/30), evaluated by Horner's rule and
+    recurred upward; otherwise ``φ_1 = expm1(z)/z`` is recurred downward (the cancellation there
+    costs at most ~50 ulps in φ_4, which enters the flow multiplied by ``θ² s⁴``).
+    """
+    if z > -0.5:
+        p4 = (((((((((((7.647163731819816e-13
+            ) * z + 1.1470745597729725e-11
+            ) * z + 1.6059043836821613e-10
+            ) * z + 2.08767569878681e-09
+            ) * z + 2.505210838544172e-08
+            ) * z + 2.755731922398589e-07
+            ) * z + 2.7557319223985893e-06
+            ) * z + 2.48015873015873e-05
+            ) * z + 0.0001984126984126984
+            ) * z + 0.001388888888888889
+            ) * z + 0.008333333333333333
+            ) * z + 0.041666666666666664
+        p3 = 0.16666666666666666 + z * p4
+        p2 = 0.5 + z * p3
+        p1 = 1.0 + z * p2
+        return 1.0 + z * p1, p1, p2, p3, p4
+    em1 = math.expm1(z)
+    p1 = em1 / z
+    p2 = (p1 - 1.0) / z
+    p3 = (p2 - 0.5) / z
+    p4 = (p3 - 0.16666666666666666) / z
+    return math.exp(z), p1, p2, p3, p4
+
+
+def phi_functions_array(z):
+    """Vectorised :func:`phi_functions` for an array ``z <= 0``."""
+    z = np.asarray(z, dtype=float)
+    small = z > -0.5
+    zs = np.where(small, z, 0.0)
+    acc = np.full_like(z, _INV_FACT[_TAYLOR_TERMS + 3])
+    for n in range(_TAYLOR_TERMS - 2, -1, -1):
+        acc = acc * zs + _INV_FACT[n + 4]
+    s4 = acc
+    s3 = _INV_FACT[3] + zs * s4
+    s2 = 0.5 + zs * s3
+    s1 = 1.0 + zs * s2
+    zl = np.where(small, -0.5, z)
+    em1 = np.expm1(zl)
+    l1 = em1 / zl
+    l2 = (l1 - 1.0) / zl
+    l3 = (l2 - 0.5) / zl
+    l4 = (l3 - _INV_FACT[3]) / zl
+    p1 = np.where(small, s1, l1)
+    p2 = np.where(small, s2, l2)
+    p3 = np.where(small, s3, l3)
+    p4 = np.where(small, s4, l4)
+    q = np.where(small, 1.0 + zs * s1, np.exp(zl))
+    return q, p1, p2, p3, p4
+
+
+class ExactLog:
+    """Post-event states logged by :func:`run_exact` for one spatial component.
+
+    Attributes
+    ----------
+    agent_t, agent_state : list of ndarray
+        Per follower: times (non-decreasing) and states ``[r', v', R, V, P]`` (shape (K, 5)).
+    link_t, link_state : list of ndarray
+        Per link: reset times and states ``[r̂', v̂', p]`` right after each reset.
+    diverged_at : float or None
+    """
+
+    def __init__(self, agent_t, agent_state, link_t, link_state, diverged_at):
+        self.agent_t = agent_t
+        self.agent_state = agent_state
+        self.link_t = link_t
+        self.link_state = link_state
+        self.diverged_at = diverged_at
+
+
+def _agent_flow(state, s, theta, lam, cbar):
+    """Vectorised exact flow of follower states ``[r, v, R, V, P]`` (shape (K, 5)) over ``s``."""
+    r, v, R, V, P = state.T
+    q, p1, p2, p3, p4 = phi_functions_array(-2.0 * theta * s)
+    I1, I2, I3, I4 = s * p1, s**2 * p2, s**3 * p3, s**4 * p4
+    a, b = cbar * lam * lam, 2.0 * cbar * lam
+    th2 = theta * theta
+    v_new = v - a * (R * s + V * s * s / 2 - (2 * theta * I2 + th2 * I3) * P) \
+        - b * (V * s - th2 * I2 * P)
+    r_new = r + v * s - a * (R * s * s / 2 + V * s**3 / 6 - (2 * theta * I3 + th2 * I4) * P) \
+        - b * (V * s * s / 2 - th2 * I3 * P)
+    R_new = R + s * V - (2 * theta * I1 + th2 * I2) * P
+    V_new = V - th2 * I1 * P
+    return np.stack([r_new, v_new, R_new, V_new, q * P], axis=1)
+
+
+def _link_flow(state, s, theta):
+    """Vectorised exact flow of link states ``[r̂, v̂, p]`` (shape (K, 3)) over ``s``."""
+    rh, vh, p = state.T
+    q, p1, p2, _, _ = phi_functions_array(-2.0 * theta * s)
+    I1, I2 = s * p1, s**2 * p2
+    return np.stack([rh + s * vh - (2 * theta * I1 + theta * theta * I2) * p,
+                     vh - theta * theta * I1 * p, q * p], axis=1)
+
+
+def reconstruct(times, log_t, log_state, flow):
+    """States at ``times`` from a log of exact states (the last logged state at or before)."""
+    idx = np.searchsorted(log_t, times, side="right") - 1
+    idx = np.clip(idx, 0, None)
+    s = times - log_t[idx]
+    return flow(log_state[idx], s)
+
+
+def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, limit,
+              leader_switch=None):
+    """Propagate one spatial component exactly through all sampling events.
+
+    Parameters
+    ----------
+    model : LoopModel
+    events_t, events_link : ndarray
+        Sampling events sorted by time (link indices into ``model.links``).
+    segments : list of (t_start, mode, first_event, end_event)
+        Topology segments; ``t_start = 0`` for the first.  Events ``first..end-1`` fall in it.
+    leader_r : ndarray, shape (E,)
+        The leader's position (this component) at every event time (used for leader links).
+    agent0 : ndarray, shape (N, 2)
+        Initial ``[r', v']`` of the followers (formation coordinates).
+    link0 : ndarray, shape (L, 2)
+        Initial ``[r̂', v̂']`` of every link.
+    limit : float
+        Divergence threshold on |r'|, |v'|.
+    leader_switch : list of (float, float), optional
+        The leader's ``(r, v)`` (this component) at each segment start (switching only).
+
+    Returns
+    -------
+    ExactLog
+    """
+    g = model.gains
+    theta, lam, cbar = float(g.theta), float(g.lam), float(g.cbar)
+    a_gain, b_gain = cbar * lam * lam, 2.0 * cbar * lam
+    two_theta, th2 = 2.0 * theta, theta * theta
+    N, L = model.N, model.n_links
+    recv = [int(i) - 1 for i in model.receivers]
+    send = [int(j) for j in model.senders]
+    ar = [float(x) for x in agent0[:, 0]]
+    av = [float(x) for x in agent0[:, 1]]
+    at = [0.0] * N
+    lr = [float(x) for x in link0[:, 0]]
+    lv = [float(x) for x in link0[:, 1]]
+    lp = [0.0] * L
+    lt = [0.0] * L
+    agent_log = [[] for _ in range(N)]
+    link_log = [[] for _ in range(L)]
+    link_of_agent = [[] for _ in range(N)]
+    for k in range(L):
+        link_of_agent[recv[k]].append(k)
+    aR = [0.0] * N
+    aV = [0.0] * N
+    aP = [0.0] * N
+    times = events_t.tolist()
+    elinks = events_link.tolist()
+    lead = leader_r.tolist()
+    diverged_at = None
+
+    expm1, exp = math.expm1, math.exp
+    c3 = 1.0 / 6.0
+
+    # The two closures below inline phi_functions (same formulas) for speed: they run once or
+    # twice per sampling event.
+    def advance_agent(i, t):
+        s = t - at[i]
+        if s <= 0.0:
+            return
+        z = -two_theta * s
+        if z > -0.5:
+            p4 = (((((((((((7.647163731819816e-13
+                ) * z + 1.1470745597729725e-11
+                ) * z + 1.6059043836821613e-10
+                ) * z + 2.08767569878681e-09
+                ) * z + 2.505210838544172e-08
+                ) * z + 2.755731922398589e-07
+                ) * z + 2.7557319223985893e-06
+                ) * z + 2.48015873015873e-05
+                ) * z + 0.0001984126984126984
+                ) * z + 0.001388888888888889
+                ) * z + 0.008333333333333333
+                ) * z + 0.041666666666666664
+            p3 = c3 + z * p4
+            p2 = 0.5 + z * p3
+            p1 = 1.0 + z * p2
+            q = 1.0 + z * p1
+        else:
+            p1 = expm1(z) / z
+            p2 = (p1 - 1.0) / z
+            p3 = (p2 - 0.5) / z
+            p4 = (p3 - c3) / z
+            q = exp(z)
+        ss = s * s
+        sss = ss * s
+        I1, I2, I3, I4 = s * p1, ss * p2, sss * p3, sss * s * p4
+        R, V, P = aR[i], aV[i], aP[i]
+        vi = av[i]
+        av[i] = vi - a_gain * (R * s + V * ss * 0.5 - (two_theta * I2 + th2 * I3) * P) \
+            - b_gain * (V * s - th2 * I2 * P)
+        ar[i] += vi * s - a_gain * (R * ss * 0.5 + V * sss * c3
+                                    - (two_theta * I3 + th2 * I4) * P) \
+            - b_gain * (V * ss * 0.5 - th2 * I3 * P)
+        aR[i] = R + s * V - (two_theta * I1 + th2 * I2) * P
+        aV[i] = V - th2 * I1 * P
+        aP[i] = q * P
+        at[i] = t
+
+    def advance_link(k, t):
+        s = t - lt[k]
+        if s <= 0.0:
+            return
+        z = -two_theta * s
+        if z > -0.5:
+            p4 = (((((((((((7.647163731819816e-13
+                ) * z + 1.1470745597729725e-11
+                ) * z + 1.6059043836821613e-10
+                ) * z + 2.08767569878681e-09
+                ) * z + 2.505210838544172e-08
+                ) * z + 2.755731922398589e-07
+                ) * z + 2.7557319223985893e-06
+                ) * z + 2.48015873015873e-05
+                ) * z + 0.0001984126984126984
+                ) * z + 0.001388888888888889
+                ) * z + 0.008333333333333333
+                ) * z + 0.041666666666666664
+            p2 = 0.5 + z * (c3 + z * p4)
+            p1 = 1.0 + z * p2
+            q = 1.0 + z * p1
+        else:
+            p1 = expm1(z) / z
+            p2 = (p1 - 1.0) / z
+            q = exp(z)
+        I1 = s * p1
+        p = lp[k]
+        lr[k] += s * lv[k] - (two_theta * I1 + th2 * s * s * p2) * p
+        lv[k] -= th2 * I1 * p
+        lp[k] = q * p
+        lt[k] = t
+
+    def log_agent(i):
+        agent_log[i].append((at[i], ar[i], av[i], aR[i], aV[i], aP[i]))
+
+    prev_mode = segments[0][1]
+    for k in range(L):
+        link_log[k].append((0.0, lr[k], lv[k], 0.0))
+    for seg_index, (seg_start, mode, first, end) in enumerate(segments):
+        w = model.weights[mode].tolist()
+        active = model.active[mode].tolist()
+        if seg_start > 0.0:
+            # bring everything to the switching instant (Assumption 27 needs x̂_jj(t_l))
+            for i in range(N):
+                advance_agent(i, seg_start)
+            for k in range(L):
+                advance_link(k, seg_start)
+            previous = model.active[prev_mode].tolist()
+            for k in range(L):
+                if active[k] and not previous[k]:
+                    j = send[k]
+                    if j == 0:
+                        # the leader sends its own state (f_0 = 0: primed = true state)
+                        lr[k], lv[k] = leader_switch[seg_index]
+                    else:
+                        self_link = model.index[(j, j)]
+                        lr[k], lv[k] = lr[self_link], lv[self_link]
+                    lp[k] = 0.0
+                    link_log[k].append((seg_start, lr[k], lv[k], lp[k]))
+        # aggregates with this topology's weights, from link states at the segment start
+        for i in range(N):
+            R = V = P = 0.0
+            for k in link_of_agent[i]:
+                if active[k]:
+                    wk = w[k]
+                    R += wk * lr[k]
+                    V += wk * lv[k]
+                    P += wk * lp[k]
+            aR[i], aV[i], aP[i] = R, V, P
+            log_agent(i)
+        for e in range(first, end):
+            t = times[e]
+            k = elinks[e]
+            i = recv[k]
+            j = send[k]
+            advance_agent(i, t)
+            advance_link(k, t)
+            if j == 0:
+                rj = lead[e]
+            elif j - 1 == i:
+                rj = ar[i]
+            else:
+                # the sender is only advanced (no jump, so no log entry is needed)
+                advance_agent(j - 1, t)
+                rj = ar[j - 1]
+            p_new = lr[k] - rj
+            aP[i] += w[k] * (p_new - lp[k])
+            lp[k] = p_new
+            log_agent(i)
+            link_log[k].append((t, lr[k], lv[k], p_new))
+            if not (abs(ar[i]) < limit and abs(av[i]) < limit):
+                diverged_at = t
+                break
+        if diverged_at is not None:
+            break
+        prev_mode = mode
+
+    agent_t = [np.array([row[0] for row in log]) for log in agent_log]
+    agent_state = [np.array([row[1:] for row in log]).reshape(-1, 5) for log in agent_log]
+    link_t = [np.array([row[0] for row in log]) for log in link_log]
+    link_state = [np.array([row[1:] for row in log]).reshape(-1, 3) for log in link_log]
+    return ExactLog(agent_t, agent_state, link_t, link_state, diverged_at)
+

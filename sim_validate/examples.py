@@ -1,0 +1,59 @@
+"""Embedded scenarios that reproduce the thesis's simulation figures.
+
+Each is a scenario file in ``sim_validate/data/scenarios`` (the format of
+:mod:`sim_validate.scenario`), runnable by name with ``sim-validate run NAME`` and listed by
+``sim-validate examples``.  Initial conditions, which the thesis draws at random, are seeded.
+"""
+
+from importlib import resources
+
+from synth.graph import parse_text
+
+from .exceptions import ScenarioError
+from .scenario import parse_scenario
+
+__all__ = ["scenario_names", "scenario_text", "load_example_scenario", "resolve_scenario"]
+
+
+def _folder():
+    return resources.files("sim_validate").joinpath("data", "scenarios")
+
+
+def scenario_names():
+    """Names of the embedded scenarios, sorted by figure number."""
+    names = [p.name[:-5] for p in _folder().iterdir() if p.name.endswith(".yaml")]
+
+    def key(name):
+        parts = name.rsplit("-", 1)[-1].split(".")
+        return tuple(int(x) if x.isdigit() else 0 for x in parts)
+
+    return sorted(names, key=key)
+
+
+def scenario_text(name):
+    """The YAML text of embedded scenario ``name``."""
+    if name not in scenario_names():
+        raise ScenarioError(f"unknown scenario {name!r} (known: {', '.join(scenario_names())})")
+    return _folder().joinpath(f"{name}.yaml").read_text(encoding="utf-8")
+
+
+def load_example_scenario(name, seed=None):
+    """Load the embedded scenario ``name`` as a :class:`~sim_validate.scenario.Scenario`."""
+    text = scenario_text(name)
+    return parse_scenario(parse_text(text, f"{name}.yaml"), source=f"scenario {name}",
+                          name=name, seed=seed)
+
+
+def resolve_scenario(spec, seed=None):
+    """A scenario file path or an embedded scenario name (``seed``: see load_scenario)."""
+    from pathlib import Path
+
+    from .scenario import load_scenario
+
+    if spec in scenario_names():
+        return load_example_scenario(spec, seed)
+    path = Path(spec)
+    if path.exists() or path.suffix.lower() in (".yaml", ".yml", ".json"):
+        return load_scenario(path, seed)
+    raise ScenarioError(f"{spec}: neither a scenario file nor an embedded scenario "
+                        f"(known: {', '.join(scenario_names())})")

@@ -1,0 +1,435 @@
+"""Scenarios: everything a simulation needs, from a YAML/JSON file or from Python.
+
+A scenario file (YAML or JSON, the same keys) looks like::
+
+    name: fig-2.12                    # optional
+    graph: thesis-fig-2.3            # an embedded example's name, or a graph file
+    gains: {theta: 13, lambda: 1.2, cbar: 1}
+    sampling: {tau_m: 0.01, tau_M: 0.1, seed: 1}      # or: schedule: recorded.csv
+    leader: {r0: [0], v0: [5], input: {kind: sinusoid, amplitude: 0.0625, frequency: 0.25}}
+    initial: {seed: 3}               # or: r: [[...], ...], v: [[...], ...]  (one row per follower)
+    duration: 60
+    output_dt: 0.01
+
+Keys
+----
+``graph``
+    A graph file (relative paths are resolved against the scenario file's folder) or an
+    embedded example (``synth examples``).  For switching, ``graphs: [g1, g2, ...]`` (or an
+    example-set name) with a ``switching`` section.
+``gains``
+    ``theta``, ``lambda``, ``cbar`` (all > 0).
+``sampling``
+    ``tau_m``, ``tau_M`` (``0 <= tau_m < tau_M``), ``seed`` (random schedule, default 0),
+    optionally ``schedule: FILE.csv`` (a recorded schedule, validated against the graph and the
+    bounds) and ``packet_loss: p`` (each sample dropped with probability p).
+``leader``
+    ``r0``, ``v0`` (lists of m numbers, default zeros) and ``input``: ``{kind: zero}``,
+    ``{kind: constant, value: [..]}``, ``{kind: sinusoid, amplitude, frequency (rad/s),
+    phase}``.  Python callers may pass any callable through :class:`LeaderInput`.
+``initial``
+    ``seed`` (positions uniform in ``[-spread, spread]`` with ``spread`` default 10, velocities
+    uniform in ``[-velocity_spread, velocity_spread]`` default 1), or explicit ``r`` and ``v``
+    (one row of m numbers per follower); optionally ``r_hat``, ``v_hat`` as
+    ``{"i,j": [..]}`` maps of observer initial estimates (default zero).
+``formation``
+    ``{kind: constant, offsets: [[..], ...]}`` or ``{kind: circular, radius, rate, phases}``
+    (phases default ``2π(i-1)/N``).
+``switching``
+    ``{times: [...], modes: [...]}`` (modes index ``graphs``, 0-based) or
+    ``{dwell: τ_d, average_dwell: τ_a, chatter: N0, seed: s}`` to generate one.
+``duration``, ``output_dt``, ``dimension`` (m; default: the length of ``r0``, else 1).
+"""
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from synth.examples import resolve_graphs
+from synth.exceptions import InputError
+from synth.graph import parse_text
+
+from .exceptions import ScenarioError
+from .model import Gains, LoopModel
+from .signals import Formation, LeaderInput
+
+__all__ = ["Scenario", "load_scenario", "parse_scenario", "random_initial_state"]
+
+_TOP_KEYS = {"name", "description", "graph", "graphs", "gains", "sampling", "leader", "initial",
+             "formation", "switching", "duration", "output_dt", "dimension", "thesis"}
+
+
+@dataclass
+class Scenario:
+    """A validated simulation scenario (see the module docstring for the file form).
+
+    Attributes
+    ----------
+    networks : list of Network
+        One graph, or the graphs of a switching set.
+    gains : Gains
+    tau_m, tau_M : float
+    seed : int
+        Seed of the random sampling schedule (and of packet loss).
+    schedule : Schedule or None
+        A recorded schedule (overrides the random one).
+    packet_loss : float
+    leader_r0, leader_v0 : ndarray, shape (m,)
+    leader_input : LeaderInput
+    r_init, v_init : ndarray, shape (N, m)
+    rhat_init, vhat_init : ndarray, shape (L, m)
+        Initial observer estimates, per link of :class:`~sim_validate.model.LoopModel`.
+    formation : Formation
+    switching : SwitchingSignal or None
+    duration, output_dt : float
+    """
+
+    networks: list
+    gains: Gains
+    tau_m: float
+    tau_M: float
+    duration: float
+    output_dt: float
+    leader_r0: np.ndarray
+    leader_v0: np.ndarray
+    leader_input: LeaderInput
+    r_init: np.ndarray
+    v_init: np.ndarray
+    rhat_init: np.ndarray = None
+    vhat_init: np.ndarray = None
+    seed: int = 0
+    schedule: object = None
+    packet_loss: float = 0.0
+    formation: Formation = field(default_factory=Formation.none)
+    switching: object = None
+    name: str = "scenario"
+    description: str = ""
+    thesis: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.leader_r0 = np.atleast_1d(np.asarray(self.leader_r0, dtype=float))
+        self.leader_v0 = np.atleast_1d(np.asarray(self.leader_v0, dtype=float))
+        m = self.leader_r0.size
+        if self.leader_v0.size != m:
+            raise ScenarioError(f"leader r0 has {m} components but v0 has {self.leader_v0.size}")
+        N = self.networks[0].N
+        self.r_init = np.asarray(self.r_init, dtype=float).reshape(N, m) \
+            if np.size(self.r_init) == N * m else _bad_shape("initial r", self.r_init, N, m)
+        self.v_init = np.asarray(self.v_init, dtype=float).reshape(N, m) \
+            if np.size(self.v_init) == N * m else _bad_shape("initial v", self.v_init, N, m)
+        L = LoopModel(self.networks, self.gains).n_links
+        if self.rhat_init is None:
+            self.rhat_init = np.zeros((L, m))
+        if self.vhat_init is None:
+            self.vhat_init = np.zeros((L, m))
+        for name, value in (("tau_M", self.tau_M), ("duration", self.duration),
+                            ("output_dt", self.output_dt)):
+            if not np.isfinite(value) or value <= 0:
+                raise ScenarioError(f"{name} must be finite and > 0, got {value!r}")
+        if not np.isfinite(self.tau_m) or not 0 <= self.tau_m < self.tau_M:
+            raise ScenarioError(f"need 0 <= tau_m < tau_M, got tau_m = {self.tau_m!r}, "
+                                f"tau_M = {self.tau_M!r}")
+        if not 0 <= self.packet_loss < 1:
+            raise ScenarioError(f"packet_loss must be in [0, 1), got {self.packet_loss!r}")
+        for name, arr in (("initial r", self.r_init), ("initial v", self.v_init),
+                          ("leader r0", self.leader_r0), ("leader v0", self.leader_v0)):
+            if not np.all(np.isfinite(arr)):
+                raise ScenarioError(f"{name} must be finite")
+        self.formation.check_consistency(N, m, self.duration)
+        if self.formation.active:
+            self.formation.offsets(0.0, N, m)  # shape checks
+
+    @property
+    def N(self):
+        return self.networks[0].N
+
+    @property
+    def m(self):
+        return self.leader_r0.size
+
+    @property
+    def network(self):
+        return self.networks[0]
+
+    @property
+    def delta0(self):
+        """The leader-input bound δ0 of Assumption 17."""
+        return self.leader_input.delta0
+
+    def with_changes(self, **changes):
+        """A copy with some fields replaced (validated again)."""
+        return replace(self, **changes)
+
+
+def _bad_shape(name, value, N, m):
+    raise ScenarioError(f"{name} must have one row of {m} numbers per follower ({N} rows), got "
+                        f"{np.shape(value)}")
+
+
+def random_initial_state(N, m, seed, spread=10.0, velocity_spread=1.0):
+    """Positions uniform in ``[-spread, spread]``, velocities in ``[-velocity_spread, ...]``."""
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-spread, spread, (N, m)), rng.uniform(-velocity_spread, velocity_spread,
+                                                               (N, m))
+
+
+def load_scenario(path, seed=None):
+    """Read a scenario file (YAML or JSON) and return a :class:`Scenario`.
+
+    ``seed`` overrides the sampling seed and, for random initial states, their seed.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc}") from None
+    data = parse_text(text, path)
+    return parse_scenario(data, source=str(path), base=path.parent, name=path.stem, seed=seed)
+
+
+def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
+    """Build a :class:`Scenario` from its dictionary form (see the module docstring).
+
+    ``seed`` (optional) overrides ``sampling.seed`` and, when the initial state is random,
+    ``initial.seed``.
+    """
+    seed_override = seed
+    from .schedule import read_schedule_csv
+    from .switching import SwitchingSignal, generate_switching
+
+    where = f"{source}: "
+    if not isinstance(data, dict):
+        raise ScenarioError(f"{where}a scenario must be a mapping")
+    unknown = sorted(set(data) - _TOP_KEYS)
+    if unknown:
+        raise ScenarioError(f"{where}unknown key{'s' if len(unknown) > 1 else ''} "
+                            f"{', '.join(map(repr, unknown))} "
+                            f"(allowed: {', '.join(sorted(_TOP_KEYS))})")
+    base = Path(base) if base is not None else Path(".")
+    # graphs
+    if "graph" in data and "graphs" in data:
+        raise ScenarioError(f"{where}give either 'graph' or 'graphs', not both")
+    specs = data.get("graphs", data.get("graph"))
+    if specs is None:
+        raise ScenarioError(f"{where}missing key 'graph'")
+    specs = specs if isinstance(specs, list) else [specs]
+    networks = []
+    for spec in specs:
+        if not isinstance(spec, str):
+            raise ScenarioError(f"{where}a graph must be a file name or example name, got {spec!r}")
+        candidate = base / spec
+        target = str(candidate) if candidate.exists() else spec
+        try:
+            networks.extend(n for n, _ in resolve_graphs(target))
+        except InputError as exc:
+            raise ScenarioError(f"{where}{exc}") from None
+    for net in networks:
+        try:
+            net.check_spanning_tree()
+        except InputError as exc:
+            raise ScenarioError(f"{where}{exc}") from None
+    N = networks[0].N
+    # gains
+    gains_d = _section(data, "gains", where, {"theta", "lambda", "cbar"}, required=True)
+    for key in ("theta", "lambda", "cbar"):
+        if key not in gains_d:
+            raise ScenarioError(f"{where}gains: missing '{key}'")
+    try:
+        gains = Gains(_num(gains_d["theta"], "gains.theta", where),
+                      _num(gains_d["lambda"], "gains.lambda", where),
+                      _num(gains_d["cbar"], "gains.cbar", where))
+    except InputError as exc:
+        raise ScenarioError(f"{where}{exc}") from None
+    # sampling
+    samp = _section(data, "sampling", where, {"tau_m", "tau_M", "seed", "schedule",
+                                              "packet_loss"}, required=True)
+    if "tau_M" not in samp:
+        raise ScenarioError(f"{where}sampling: missing 'tau_M'")
+    tau_M = _num(samp["tau_M"], "sampling.tau_M", where)
+    tau_m = _num(samp.get("tau_m", 0.0), "sampling.tau_m", where)
+    seed = _int(samp.get("seed", 0), "sampling.seed", where)
+    if seed_override is not None:
+        seed = int(seed_override)
+    schedule = None
+    if "schedule" in samp:
+        schedule = read_schedule_csv(base / str(samp["schedule"]))
+    packet_loss = _num(samp.get("packet_loss", 0.0), "sampling.packet_loss", where)
+    # leader
+    lead = _section(data, "leader", where, {"r0", "v0", "input"})
+    dim = data.get("dimension")
+    m = _int(dim, "dimension", where) if dim is not None else (
+        len(lead["r0"]) if isinstance(lead.get("r0"), list) else 1)
+    if m < 1:
+        raise ScenarioError(f"{where}dimension must be >= 1")
+    r0 = _vec(lead.get("r0", [0.0] * m), m, "leader.r0", where)
+    v0 = _vec(lead.get("v0", [0.0] * m), m, "leader.v0", where)
+    leader_input = _leader_input(lead.get("input", {"kind": "zero"}), m, where)
+    # initial state
+    init = _section(data, "initial", where, {"seed", "r", "v", "r_hat", "v_hat", "spread",
+                                             "velocity_spread"})
+    if "r" in init or "v" in init:
+        if not ("r" in init and "v" in init):
+            raise ScenarioError(f"{where}initial: give both 'r' and 'v'")
+        r_init = _matrix(init["r"], N, m, "initial.r", where)
+        v_init = _matrix(init["v"], N, m, "initial.v", where)
+    else:
+        init_seed = _int(init.get("seed", 0), "initial.seed", where)
+        if seed_override is not None:
+            init_seed = int(seed_override)
+        r_init, v_init = random_initial_state(
+            N, m, init_seed,
+            _num(init.get("spread", 10.0), "initial.spread", where),
+            _num(init.get("velocity_spread", 1.0), "initial.velocity_spread", where))
+    duration = _num(data.get("duration", 60.0), "duration", where)
+    output_dt = _num(data.get("output_dt", 0.01), "output_dt", where)
+    gains_ok = gains
+    model = LoopModel(networks, gains_ok)
+    rhat = np.zeros((model.n_links, m))
+    vhat = np.zeros((model.n_links, m))
+    for key, arr in (("r_hat", rhat), ("v_hat", vhat)):
+        for link_text, value in (init.get(key) or {}).items():
+            link = _link(link_text, where)
+            if link not in model.index:
+                raise ScenarioError(f"{where}initial.{key}: unknown link {link_text!r}")
+            arr[model.index[link]] = _vec(value, m, f"initial.{key}[{link_text}]", where)
+    formation = _formation(data.get("formation"), N, m, where)
+    switching = None
+    if "switching" in data:
+        if len(networks) < 2:
+            raise ScenarioError(f"{where}switching needs at least two graphs ('graphs')")
+        sw = _section(data, "switching", where, {"times", "modes", "dwell", "average_dwell",
+                                                 "chatter", "seed"})
+        if "times" in sw or "modes" in sw:
+            try:
+                switching = SwitchingSignal(sw.get("times"), sw.get("modes"), len(networks))
+            except InputError as exc:
+                raise ScenarioError(f"{where}switching: {exc}") from None
+        else:
+            if "dwell" not in sw:
+                raise ScenarioError(f"{where}switching: give 'times' and 'modes' or 'dwell'")
+            switching = generate_switching(
+                len(networks), duration, _num(sw["dwell"], "switching.dwell", where),
+                average_dwell=(None if sw.get("average_dwell") is None else
+                               _num(sw["average_dwell"], "switching.average_dwell", where)),
+                chatter=_int(sw.get("chatter", 1), "switching.chatter", where),
+                seed=_int(sw.get("seed", 0), "switching.seed", where))
+    elif len(networks) > 1:
+        raise ScenarioError(f"{where}several graphs need a 'switching' section")
+    thesis = data.get("thesis") or {}
+    if not isinstance(thesis, dict):
+        raise ScenarioError(f"{where}'thesis' must be a mapping")
+    try:
+        return Scenario(networks, gains, tau_m, tau_M, duration, output_dt, r0, v0, leader_input,
+                        r_init, v_init, rhat, vhat, seed, schedule, packet_loss, formation,
+                        switching, str(data.get("name", name or "scenario")),
+                        str(data.get("description", "")), thesis)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{where}{exc}") from None
+
+
+def _section(data, key, where, allowed, required=False):
+    value = data.get(key)
+    if value is None:
+        if required:
+            raise ScenarioError(f"{where}missing section '{key}'")
+        return {}
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where}'{key}' must be a mapping")
+    unknown = sorted(set(value) - allowed)
+    if unknown:
+        raise ScenarioError(f"{where}{key}: unknown key{'s' if len(unknown) > 1 else ''} "
+                            f"{', '.join(map(repr, unknown))} "
+                            f"(allowed: {', '.join(sorted(allowed))})")
+    return value
+
+
+def _num(value, name, where):
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{where}{name} must be a number, got {value!r}")
+    value = float(value)
+    if not np.isfinite(value):
+        raise ScenarioError(f"{where}{name} must be finite, got {value!r}")
+    return value
+
+
+def _int(value, name, where):
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ScenarioError(f"{where}{name} must be an integer, got {value!r}")
+    return int(value)
+
+
+def _vec(value, m, name, where):
+    if not isinstance(value, (list, tuple)):
+        value = [value]
+    if len(value) != m:
+        raise ScenarioError(f"{where}{name} must have {m} component{'s' if m > 1 else ''}, got "
+                            f"{len(value)}")
+    return np.array([_num(x, name, where) for x in value])
+
+
+def _matrix(value, N, m, name, where):
+    if not isinstance(value, list) or len(value) != N:
+        raise ScenarioError(f"{where}{name} must have one row per follower ({N} rows)")
+    rows = []
+    for i, row in enumerate(value):
+        rows.append(_vec(row, m, f"{name}[{i + 1}]", where))
+    return np.array(rows)
+
+
+def _link(text, where):
+    try:
+        i, j = (int(x) for x in str(text).split(","))
+    except ValueError:
+        raise ScenarioError(f"{where}a link is written 'i,j', got {text!r}") from None
+    return (i, j)
+
+
+def _leader_input(spec, m, where):
+    if not isinstance(spec, dict) or "kind" not in spec:
+        raise ScenarioError(f"{where}leader.input must be a mapping with a 'kind'")
+    kind = spec["kind"]
+    allowed = {"zero": {"kind"}, "constant": {"kind", "value"},
+               "sinusoid": {"kind", "amplitude", "frequency", "phase"}}
+    if kind not in allowed:
+        raise ScenarioError(f"{where}leader.input: unknown kind {kind!r} (valid: constant, "
+                            "sinusoid, zero)")
+    unknown = sorted(set(spec) - allowed[kind])
+    if unknown:
+        raise ScenarioError(f"{where}leader.input: unknown key {unknown[0]!r} for kind {kind!r}")
+    try:
+        if kind == "zero":
+            return LeaderInput.zero()
+        if kind == "constant":
+            return LeaderInput.constant(_vec(spec.get("value", [0.0] * m), m,
+                                             "leader.input.value", where))
+        amp = spec.get("amplitude", 0.0)
+        amp = _vec(amp, m, "leader.input.amplitude", where) if isinstance(amp, list) else \
+            np.full(m, _num(amp, "leader.input.amplitude", where))
+        return LeaderInput.sinusoid(amp, _num(spec.get("frequency", 1.0),
+                                              "leader.input.frequency", where),
+                                    _num(spec.get("phase", 0.0), "leader.input.phase", where))
+    except ScenarioError as exc:
+        raise ScenarioError(f"{where}{exc}") from None
+
+
+def _formation(spec, N, m, where):
+    if spec is None:
+        return Formation.none()
+    if not isinstance(spec, dict) or "kind" not in spec:
+        raise ScenarioError(f"{where}formation must be a mapping with a 'kind'")
+    kind = spec["kind"]
+    if kind == "none":
+        return Formation.none()
+    if kind == "constant":
+        return Formation.constant(_matrix(spec.get("offsets"), N, m, "formation.offsets", where))
+    if kind == "circular":
+        phases = spec.get("phases")
+        phases = (2 * np.pi * np.arange(N) / N if phases is None else
+                  np.array([_num(x, "formation.phases", where) for x in phases]))
+        return Formation.circular(_num(spec.get("radius", 1.0), "formation.radius", where),
+                                  _num(spec.get("rate", 0.1), "formation.rate", where), phases)
+    raise ScenarioError(f"{where}formation: unknown kind {kind!r} (valid: circular, constant, "
+                        "none)")

@@ -296,11 +296,11 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
         lt[k] = t
 
     def log_agent(i):
-        agent_log[i].append((at[i], ar[i], av[i], aR[i], aV[i], aP[i]))
+        agent_log[i].extend((at[i], ar[i], av[i], aR[i], aV[i], aP[i]))
 
     prev_mode = segments[0][1]
     for k in range(L):
-        link_log[k].append((0.0, lr[k], lv[k], 0.0))
+        link_log[k].extend((0.0, lr[k], lv[k], 0.0))
     for seg_index, (seg_start, mode, first, end) in enumerate(segments):
         w = model.weights[mode].tolist()
         active = model.active[mode].tolist()
@@ -321,7 +321,7 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
                         self_link = model.index[(j, j)]
                         lr[k], lv[k] = lr[self_link], lv[self_link]
                     lp[k] = 0.0
-                    link_log[k].append((seg_start, lr[k], lv[k], lp[k]))
+                    link_log[k].extend((seg_start, lr[k], lv[k], lp[k]))
         # aggregates with this topology's weights, from link states at the segment start
         for i in range(N):
             R = V = P = 0.0
@@ -352,7 +352,7 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
             aP[i] += w[k] * (p_new - lp[k])
             lp[k] = p_new
             log_agent(i)
-            link_log[k].append((t, lr[k], lv[k], p_new))
+            link_log[k].extend((t, lr[k], lv[k], p_new))
             if not (abs(ar[i]) < limit and abs(av[i]) < limit):
                 diverged_at = t
                 break
@@ -360,9 +360,11 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
             break
         prev_mode = mode
 
-    agent_t = [np.array([row[0] for row in log]) for log in agent_log]
-    agent_state = [np.array([row[1:] for row in log]).reshape(-1, 5) for log in agent_log]
-    link_t = [np.array([row[0] for row in log]) for log in link_log]
-    link_state = [np.array([row[1:] for row in log]).reshape(-1, 3) for log in link_log]
+    agent_rows = [np.array(log, dtype=float).reshape(-1, 6) for log in agent_log]
+    link_rows = [np.array(log, dtype=float).reshape(-1, 4) for log in link_log]
+    agent_t = [rows[:, 0].copy() for rows in agent_rows]
+    agent_state = [rows[:, 1:].copy() for rows in agent_rows]
+    link_t = [rows[:, 0].copy() for rows in link_rows]
+    link_state = [rows[:, 1:].copy() for rows in link_rows]
     return ExactLog(agent_t, agent_state, link_t, link_state, diverged_at)
 

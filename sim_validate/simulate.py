@@ -95,12 +95,17 @@ def build_schedule(model, tau_m, tau_M, duration, seed, switching=None, recorded
 def event_arrays(model, schedule):
     """All samples as ``(times, link indices)`` sorted by time (ties: receiver, sender)."""
     times, receivers, senders = schedule.events()
-    index = model.index
-    try:
-        links = np.array([index[(int(i), int(j))] for i, j in zip(receivers, senders)],
-                         dtype=np.int64)
-    except KeyError as exc:
-        raise ScheduleError(f"unknown link {exc.args[0]} in the schedule") from None
+    receivers = np.asarray(receivers, dtype=np.int64)
+    senders = np.asarray(senders, dtype=np.int64)
+    table = np.full((model.N + 1, model.N + 1), -1, dtype=np.int64)
+    table[model.receivers, model.senders] = np.arange(model.n_links)
+    inside = (receivers >= 0) & (receivers <= model.N) & (senders >= 0) & (senders <= model.N)
+    links = np.full(receivers.size, -1, dtype=np.int64)
+    links[inside] = table[receivers[inside], senders[inside]]
+    if np.any(links < 0):
+        bad = int(np.flatnonzero(links < 0)[0])
+        raise ScheduleError(f"unknown link ({int(receivers[bad])}, {int(senders[bad])}) in the "
+                            "schedule")
     return np.asarray(times, dtype=float), links
 
 

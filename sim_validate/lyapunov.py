@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from synth.riccati import observer_controller_matrices
+from synth.theorem24 import gain_quantities
 
 __all__ = ["LyapunovSeries", "lyapunov_series", "bound_2_23", "bound_constants", "BoundCheck",
            "control_inputs"]
@@ -184,8 +185,8 @@ def bound_constants(theorem, gains):
     ``omega`` (Ω of the certificate), ``k2`` (A.36), ``l1`` (A.46) and ``applies`` (whether the
     gains satisfy (2.20)–(2.22) with the certificate's constants).
     """
-    return {"omega": np.asarray(theorem.omega.omega, dtype=float), "k2": theorem.values["k2"],
-            "l1": theorem.values["l1"],
+    return {"omega": np.asarray(theorem.omega.omega, dtype=float),
+            "base": theorem.gain_independent_values, "formulas": theorem.formulas,
             "applies": bool(theorem.is_admissible(float(gains.theta), float(gains.lam),
                                                   float(gains.cbar)))}
 
@@ -194,8 +195,10 @@ def bound_2_23(result, theorem):
     """Check (2.23) along ``result`` with the constants of ``theorem``.
 
     ``theorem`` is a :class:`synth.theorem24.Theorem24Result` or the dict of
-    :func:`bound_constants`.  The right-hand side is the comparison-lemma bound of Lemma 16
-    carried through (A.44)–(A.52): with ``ε = λ/θ``, ``σ = λ/8``, ``k = k_2 ε θ δ0`` (A.40) and
+    :func:`bound_constants`; its formula set supplies ``k`` of (A.40) and the factor of (A.45)
+    (``λ l_1`` as printed, ``min(λ, λ²) l_1`` corrected).  The right-hand side is the
+    comparison-lemma bound of Lemma 16 carried through (A.44)–(A.52): with ``ε = λ/θ``,
+    ``σ = λ/8``, ``k = k_2 ε θ δ0`` (A.40, as printed) and
     ``W_0 = sqrt(V̄_c(0)) + ε^{3/2} θ² sqrt(V̄_o(0))`` (the functional (2.8) at ``t = 0``, no
     history),
 
@@ -209,12 +212,13 @@ def bound_2_23(result, theorem):
     consts = theorem if isinstance(theorem, dict) else bound_constants(theorem, g)
     theta, lam = float(g.theta), float(g.lam)
     series = lyapunov_series(result, consts["omega"])
+    at = gain_quantities(consts["formulas"], consts["base"], theta, lam, sc.delta0)
     eps = lam / theta
     sigma = lam / 8.0
-    k = consts["k2"] * eps * theta * sc.delta0
+    k = at["lemma16_k"]  # (A.40)
     W0 = np.sqrt(series.Vc[0]) + eps**1.5 * theta**2 * np.sqrt(series.Vo[0])
     decay = np.exp(-sigma * result.t)
-    claimed = (W0 * decay + (k / sigma) * (1 - decay)) / (lam * consts["l1"])
+    claimed = (W0 * decay + (k / sigma) * (1 - decay)) / at["l1_lambda"]  # (A.44)-(A.45)
     observed = result.total_tracking_error()
     ratio = observed / claimed
     worst = int(np.nanargmax(ratio))

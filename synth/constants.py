@@ -58,7 +58,7 @@ def omega_inputs(omega, rho):
 
 
 def compute_constants(inputs, formulas=None, targets=CONSTANT_NAMES + (
-        "epsilon_star", "varrho", "varrho_bar", "beta", "cbar_min")):
+        "epsilon_star", "varrho", "varrho_bar", "cbar_min")):
     """Evaluate the constants of Appendix A with a formula set.
 
     Parameters

@@ -36,6 +36,8 @@ __all__ = [
     "DEFAULT_FORMULAS",
     "get_formula_set",
     "register_formula_set",
+    "formula_differences",
+    "CORRECTED",
 ]
 
 
@@ -216,6 +218,8 @@ THESIS = FormulaSet(
         _f("l2", "(A.49)", "lambda_min_P N", "sqrt(lambda_min(P)) / (sqrt(N) sqrt(N+1))",
            lambda lambda_min_P, N: sqrt(lambda_min_P) / (sqrt(N) * sqrt(N + 1))),
         _f("beta", "(A.52)", "k2 l1", "8 k2 / l1", lambda k2, l1: 8 * k2 / l1),
+        _f("l1_lambda", "(A.45)", "lam l1", "lam l1 (sqrt(V_c) >= lam l1 sum ||e_i||)",
+           lambda lam, l1: lam * l1),
         # --- Theorem 24 ---------------------------------------------------------------------
         _f("cbar_min", "(2.22)", "omega_max rho", "omega_max / rho",
            lambda omega_max, rho: omega_max / rho,
@@ -233,6 +237,8 @@ THESIS = FormulaSet(
         _f("lemma16_b", "(A.38)", "theta", "theta / 4", lambda theta: theta / 4.0),
         _f("lemma16_c", "(A.39)", "k3 lam theta", "k3 epsilon^(3/2) theta^4, epsilon = lam/theta",
            lambda k3, lam, theta: k3 * (lam / theta) ** 1.5 * theta**4),
+        _f("lemma16_k", "(A.40)", "k2 lam delta0", "k2 epsilon theta delta0 = k2 lam delta0",
+           lambda k2, lam, delta0: k2 * lam * delta0),
         _f("lemma16_nu", "Lemma 16", "lemma16_a lemma16_b",
            "min(a, b) / sqrt(2)", lambda lemma16_a, lemma16_b: min(lemma16_a, lemma16_b) / sqrt(2)),
         _f("lemma16_kappa", "Lemma 16", "lemma16_b lemma16_c tau_M",
@@ -253,15 +259,95 @@ THESIS = FormulaSet(
            2.0 * max(1.0, lemma16_c * tau_M**2 * math.exp(lemma16_nu * lemma16_kappa * tau_M))),
         _f("adt_threshold", "(2.34)", "beta_switch K_switch lam", "(8 ln(beta K) - 1) / lam",
            _adt),
+        _f("dwell_time_min", "Theorem 29", "", "none (any dwell time tau_d > 0)",
+           lambda: 0.0),
     ],
     "The formulas exactly as printed in the thesis (Ajwad, 2020), Appendix A and B.",
 )
 
+def _adt_corrected(beta_switch, K_switch, lam, N, tau_M):
+    return 8.0 * math.log(2.0 * K_switch * max(beta_switch, math.sqrt(N))) / lam + tau_M
+
+
+#: The formulas with the verified corrections of :mod:`proofs_check.errata` (each formula's
+#: ``note`` names its erratum).  Only formulas that the proof checker found wrong are replaced.
+CORRECTED = THESIS.replace("corrected", [
+    _f("lemma16_c", "(A.39)", "k3 theta",
+       "k3 theta^2 (matching (2.1) to Step 5 with v2^2 = eps^(3/2) theta^2 sqrt(V_o))",
+       lambda k3, theta: k3 * theta**2,
+       "E-A.39: the thesis prints k3 eps^(3/2) theta^4; v2^2 = eps^(3/2) theta^2 sqrt(V_o) "
+       "gives c = k3 theta^2, which is what (A.42) uses."),
+    _f("lemma16_k", "(A.40)", "k2_bar k6 lam theta delta0",
+       "(k2_bar + sqrt(eps) k6) eps theta delta0",
+       lambda k2_bar, k6, lam, theta, delta0: (k2_bar + math.sqrt(lam / theta) * k6) * lam
+       * delta0,
+       "E-step5-k: Step 5 bounds k2_bar eps theta d0 + k6 eps^(3/2) theta d0 by k2 eps theta "
+       "d0, k2 = max(k2_bar, k6); the sum needs (k2_bar + sqrt(eps) k6) (<= 2 k2)."),
+    _f("beta", "(A.52)", "k2_bar k6 lam theta l1", "8 (k2_bar + sqrt(eps) k6) / l1",
+       lambda k2_bar, k6, lam, theta, l1: 8 * (k2_bar + math.sqrt(lam / theta) * k6) / l1,
+       "E-step5-k: beta = 8 k / (eps theta delta0 l1) with the corrected k of (A.40)."),
+    _f("l1_lambda", "(A.45)", "lam l1", "min(lam, lam^2) l1",
+       lambda lam, l1: min(lam, lam * lam) * l1,
+       "E-A.45: ||Gamma_lambda e|| >= min(lam, lam^2) ||e||, since Gamma_lambda = "
+       "diag(lam^2, lam)."),
+    _f("ultimate_bound", "(2.23)", "beta delta0 lam", "beta delta0 / (lam min(1, lam))",
+       lambda beta, delta0, lam: beta * delta0 / (lam * min(1.0, lam)),
+       "E-A.45: ||Gamma_lambda e|| >= min(lam, lam^2) ||e||, not lam ||e||; for lam < 1 the "
+       "bound (2.23) gains a factor 1/lam."),
+    _f("adt_threshold", "(2.34)", "beta_switch K_switch lam N tau_M",
+       "8 ln(2 K max(beta, sqrt N)) / lam + tau_M", _adt_corrected,
+       "E-B.3, E-B.9, E-B.13: the window maximum costs a factor 2 and e^(lam tau_M/8) per "
+       "switching, Assumption 27 resets make V_o jump by up to N, and (B.13)'s algebra is "
+       "redone."),
+    _f("dwell_time_min", "Theorem 29", "tau_M", "tau_M", lambda tau_M: tau_M,
+       "E-B.3: (B.3) evaluates the bound of the previous interval over [t_(l+1) - tau_M, "
+       "t_(l+1)], which needs every dwell time >= tau_M."),
+], "The thesis formulas with every correction the proof checker verified (default).")
+
 #: Every registered formula set, by name.
-FORMULA_SETS = {"thesis": THESIS}
+FORMULA_SETS = {"thesis": THESIS, "corrected": CORRECTED}
 
 #: The formula set used when none is named.
-DEFAULT_FORMULAS = "thesis"
+DEFAULT_FORMULAS = "corrected"
+
+
+def formula_differences(values, formulas, other="thesis"):
+    """Quantities whose formula differs between ``formulas`` and ``other``, with both values.
+
+    ``values`` holds the inputs (and results) of ``formulas``; ``other`` is evaluated on the
+    same inputs, so the comparison isolates the formulas themselves (same Ω, same gains).
+
+    Returns
+    -------
+    list of dict
+        ``{"name", "refs", "note", "expression", "other_expression", "value",
+        "other_value"}`` for every differing quantity that ``values`` contains.
+    """
+    mine, theirs = get_formula_set(formulas), get_formula_set(other)
+    if mine.name == theirs.name:
+        return []
+    names = [n for n in mine.differences(theirs) if n in values]
+    base = {k: v for k, v in values.items() if k not in names and not _derived(k, names, mine)}
+    other_values = theirs.evaluate(names, base)
+    return [{"name": n, "refs": list(mine[n].refs), "note": mine[n].note or theirs[n].note,
+             "expression": mine[n].expression, "other_expression": theirs[n].expression,
+             "value": values[n], "other_value": other_values[n]} for n in names]
+
+
+def _derived(name, changed, formula_set):
+    """Whether ``name`` depends (transitively) on one of the ``changed`` quantities."""
+    if name not in formula_set:
+        return False
+    seen, stack = set(), [name]
+    while stack:
+        q = stack.pop()
+        if q in changed and q != name:
+            return True
+        if q in seen or q not in formula_set:
+            continue
+        seen.add(q)
+        stack.extend(formula_set[q].inputs)
+    return False
 
 
 def register_formula_set(formula_set, default=False):

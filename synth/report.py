@@ -117,6 +117,21 @@ def _matrix_lines(result):
     return lines
 
 
+def _difference_lines(result):
+    diffs = result.formula_differences()
+    if not diffs:
+        return []
+    lines = ["", f"Formula set '{result.formulas}' differs from the thesis as printed in "
+                 f"{len(diffs)} formula{'s' if len(diffs) > 1 else ''} (same Omega, same gains)"]
+    for d in diffs:
+        erratum = d["note"].split(":", 1)[0] if d["note"] else ""
+        lines.append(f"  {d['name']} {' '.join(d['refs'])}: {format_number(d['value'])} "
+                     f"(thesis: {format_number(d['other_value'])})"
+                     + (f"  [{erratum}]" if erratum else ""))
+    lines.append("  (errata: proofs-check --json lists each with its evidence)")
+    return lines
+
+
 def format_theorem24(result, example=None):
     """The report of ``synth gains`` for one graph."""
     v = result.values
@@ -151,11 +166,13 @@ def format_theorem24(result, example=None):
         f"  theta = {format_number(result.gains['theta'])}, lambda = "
         f"{format_number(result.gains['lambda'])}, cbar = {format_number(result.gains['cbar'])}",
         "",
-        "Guarantees (2.23): sum_i ||e_i(t)|| <= alpha exp(-lambda t / 8) + beta delta0 / lambda",
+        "Guarantees (2.23): sum_i ||e_i(t)|| <= alpha exp(-lambda t / 8) + ultimate bound",
         f"  decay rate lambda/8 = {format_number(v['decay_rate'])} 1/s",
-        f"  ultimate bound beta delta0/lambda = {format_number(v['ultimate_bound'])}"
+        f"  ultimate bound {get_formula_set(f)['ultimate_bound'].expression} = "
+        f"{format_number(v['ultimate_bound'])}"
         + ("  (exponential consensus: delta0 = 0)" if result.delta0 == 0 else ""),
     ]
+    out += _difference_lines(result)
     out += compare_thesis_gains(result, example)
     for note in result.notes:
         out.append(f"Note: {note}")
@@ -202,10 +219,13 @@ def format_theorem29(result):
         f"  Lemma 16: c (A.39) = {format_number(v['lemma16_c'])}, nu = "
         f"{format_number(v['lemma16_nu'])}, kappa = {format_number(v['lemma16_kappa'])}",
         f"  K (B.3) = {format_number(v['K_switch'])}",
-        f"  average dwell time threshold (2.34): tau_a > (8 ln(beta K) - 1)/lambda = "
+        f"  average dwell time threshold (2.34): tau_a > "
+        f"{get_formula_set(f)['adt_threshold'].expression} = "
         f"{format_number(v['adt_threshold'])} s",
+        f"  dwell time needed by the proof: tau_d >= {format_number(v['dwell_time_min'])} s",
         f"  decay rate between switchings lambda/8 = {format_number(v['lam'] / 8)} 1/s",
     ]
+    out += _difference_lines(result)
     for note in result.notes:
         out.append(f"Note: {note}")
     return "\n".join(out)

@@ -37,15 +37,15 @@ from .graph import DENSE_LIMIT
 from .omega import select_omega
 from .riccati import observer_controller_matrices
 
-__all__ = ["SAFETY", "Theorem24Result", "theorem24", "check_network"]
+__all__ = ["SAFETY", "Theorem24Result", "theorem24", "check_network", "gain_quantities"]
 
 #: Fraction of each strict bound used by the recommended gains (10 % inside the region).
 SAFETY = 0.9
 
-_REGION_TARGETS = CONSTANT_NAMES + ("epsilon_star", "varrho", "varrho_bar", "beta", "cbar_min",
+_REGION_TARGETS = CONSTANT_NAMES + ("epsilon_star", "varrho", "varrho_bar", "cbar_min",
                                     "theta_max", "lambda_max")
-_GAIN_TARGETS = ("decay_rate", "ultimate_bound", "lemma16_a", "lemma16_b", "lemma16_c",
-                 "lemma16_nu", "lemma16_kappa")
+_GAIN_TARGETS = ("beta", "decay_rate", "ultimate_bound", "lemma16_a", "lemma16_b",
+                 "lemma16_c", "lemma16_k", "lemma16_nu", "lemma16_kappa", "l1_lambda")
 
 
 def check_network(network):
@@ -101,6 +101,18 @@ class Theorem24Result:
         """``decay_rate = λ/8`` and ``ultimate_bound = β δ0 / λ`` of (2.23)."""
         return {k: self.values[k] for k in ("decay_rate", "ultimate_bound")}
 
+    @property
+    def gain_independent_values(self):
+        """The inputs and constants that do not depend on (θ, λ, δ0) (a dict of floats)."""
+        return {k: v for k, v in self.values.items()
+                if k not in _GAIN_TARGETS and k not in ("theta", "lam", "delta0")}
+
+    def at_gains(self, theta, lam, delta0=None):
+        """The gain-dependent quantities (``beta``, ``lemma16_k``, ``l1_lambda``, the
+        ultimate bound, ...) re-evaluated for other gains with this result's Ω and constants."""
+        return gain_quantities(self.formulas, self.gain_independent_values, theta, lam,
+                               self.delta0 if delta0 is None else delta0)
+
     def is_admissible(self, theta, lam, cbar):
         """Whether ``(θ, λ, c̄)`` satisfies (2.20)–(2.22) with this result's constants.
 
@@ -145,8 +157,15 @@ class Theorem24Result:
             "bounds": self.bounds,
             "gains": dict(self.gains),
             "guarantees": self.guarantees,
+            "formula_differences": self.formula_differences(),
             "notes": list(self.notes),
         }
+
+    def formula_differences(self, other="thesis"):
+        """The quantities whose formula differs from set ``other``, with both values."""
+        from .formulas import formula_differences
+
+        return formula_differences(self.values, self.formulas, other)
 
 
 _INPUT_NAMES = ("N", "h_max", "H_norm", "lambda_min_P", "lambda_max_P", "lambda_min_Q",
@@ -163,6 +182,12 @@ def _omega_gain(omega):
         return None
     return {"baseline_method": base["method"], "baseline_epsilon_star": base["objective"],
             "epsilon_star": omega.objective, "ratio": omega.gain}
+
+
+def gain_quantities(formulas, base, theta, lam, delta0):
+    """Evaluate the gain-dependent quantities of a formula set from gain-independent ``base``."""
+    values = dict(base, theta=float(theta), lam=float(lam), delta0=float(delta0))
+    return get_formula_set(formulas).evaluate(_GAIN_TARGETS, values)
 
 
 def theorem24(network, tau_M, *, tau_m=0.0, delta0=0.0, dimension=1, formulas=None,

@@ -43,7 +43,7 @@ from .theorem24 import SAFETY, _H_for, check_network
 
 __all__ = ["Theorem29Result", "theorem29"]
 
-_PER_GRAPH_TARGETS = CONSTANT_NAMES + ("epsilon_star", "varrho", "varrho_bar", "beta")
+_PER_GRAPH_TARGETS = CONSTANT_NAMES + ("epsilon_star", "varrho", "varrho_bar")
 
 
 @dataclass
@@ -127,10 +127,18 @@ class Theorem29Result:
                 "per_graph": per_graph,
                 "beta_bar": v["beta_bar"], "beta": v["beta_switch"], "K": v["K_switch"],
                 "adt_threshold": v["adt_threshold"],
+                "dwell_time_min": v["dwell_time_min"],
                 "lemma16": {k[len("lemma16_"):]: v[k] for k in v if k.startswith("lemma16_")},
             },
+            "formula_differences": self.formula_differences(),
             "notes": list(self.notes),
         }
+
+    def formula_differences(self, other="thesis"):
+        """The set-level quantities whose formula differs from set ``other``, both values."""
+        from .formulas import formula_differences
+
+        return formula_differences(self.values, self.formulas, other)
 
 
 def theorem29(networks, tau_M, *, tau_m=0.0, delta0=0.0, dimension=1, formulas=None,
@@ -201,7 +209,7 @@ def theorem29(networks, tau_M, *, tau_m=0.0, delta0=0.0, dimension=1, formulas=N
     varrho_bar = min(g["varrho_bar"] for g in per_graph)
     values = {"cbar_min_switching": cbar_min, "cbar": cbar, "epsilon_star": eps,
               "varrho": per_graph[0]["varrho"], "varrho_bar": varrho_bar, "tau_M": tau_M,
-              "k3": max(g["k3"] for g in per_graph),
+              "k3": max(g["k3"] for g in per_graph), "N": networks[0].N,
               "omega_set": [o.omega for o in omegas]}
     values["theta_max"] = formula_set["theta_max"](values)
     values["lambda_max"] = eps * values["theta_max"]
@@ -210,7 +218,9 @@ def theorem29(networks, tau_M, *, tau_m=0.0, delta0=0.0, dimension=1, formulas=N
     values.update(theta=theta, lam=lam, delta0=delta0)
     values = formula_set.evaluate(
         ("beta_bar", "beta_switch", "lemma16_a", "lemma16_b", "lemma16_c", "lemma16_nu",
-         "lemma16_kappa", "K_switch", "adt_threshold"), values)
+         "lemma16_kappa", "K_switch", "adt_threshold", "dwell_time_min"), values)
+    for g in per_graph:  # (A.52) may depend on the gains (corrected formulas)
+        g.update(formula_set.evaluate(("beta",), dict(g, theta=theta, lam=lam)))
     if not np.isfinite([values[k] for k in ("beta_bar", "K_switch", "adt_threshold")]).all():
         raise CertificateError("a constant of Theorem 29 is not finite")
     gains = {"theta": theta, "lambda": lam, "cbar": cbar}

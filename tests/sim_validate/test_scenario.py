@@ -195,11 +195,13 @@ def test_bound_2_23_right_hand_side(fig23_result):
     S = lyapunov_series(res, thm.omega.omega)
     theta, lam = 13.0, 1.2
     eps = lam / theta
+    v = thm.values
     W0 = np.sqrt(S.Vc[0]) + eps**1.5 * theta**2 * np.sqrt(S.Vo[0])
-    k = thm.values["k2"] * eps * theta * 0.0625
+    # corrected (A.40) (E-step5-k); (A.45) needs no correction for lambda >= 1 (E-A.45)
+    k = (v["k2_bar"] + np.sqrt(eps) * v["k6"]) * eps * theta * 0.0625
     sigma = lam / 8
-    alpha = (W0 - k / sigma) / (lam * thm.values["l1"])
-    beta = 8 * thm.values["k2"] / thm.values["l1"]
+    alpha = (W0 - k / sigma) / (lam * v["l1"])
+    beta = 8 * (v["k2_bar"] + np.sqrt(eps) * v["k6"]) / v["l1"]
     rhs = alpha * np.exp(-lam * res.t / 8) + beta * 0.0625 / lam
     assert np.allclose(check.claimed, rhs, rtol=1e-12)
     assert np.allclose(check.observed, res.total_tracking_error(), rtol=0)
@@ -210,13 +212,17 @@ def test_bound_2_23_as_printed_fails_at_t0_when_lambda_is_below_one():
     which needs lambda >= 1 (Gamma_lambda = diag(lambda^2, lambda)).  With the certified
     gains (lambda ~ 2e-10) the printed bound is violated already at t = 0."""
     net = load_example("thesis-fig-2.3")
-    thm = theorem24(net, 0.1, delta0=0.0625)
+    thm = theorem24(net, 0.1, delta0=0.0625, formulas="thesis")
     g = thm.gains
     base = load_example_scenario("thesis-fig-2.12")
     sc = base.with_changes(gains=Gains(g["theta"], g["lambda"], g["cbar"]), duration=1.0)
-    check = bound_2_23(simulate(sc), thm)
+    res = simulate(sc)
+    check = bound_2_23(res, thm)
     assert check.applies
     assert check.worst_ratio > 1.0 and check.worst_time == 0.0
+    # the corrected formula set (the default) repairs it
+    corrected = bound_2_23(res, theorem24(net, 0.1, delta0=0.0625))
+    assert corrected.applies and corrected.worst_ratio <= 1.0
 
 
 def test_validate_statistics_do_not_depend_on_jobs(fig23):
@@ -237,6 +243,10 @@ def test_validate_certified_gains_check_the_bound(fig23):
     report = validate(fig23, gains, 0.1, 0.01, runs=2, duration=2.0, jobs=1,
                       bound=bound_constants(thm, gains), tolerance=1.0)
     assert report.bound["applies"]
+    assert report.bound["violations"] == 0 and report.bound["worst_ratio"] <= 1
     # with the formulas as printed every run violates (2.23) at t = 0: the (A.45) erratum of
     # test_bound_2_23_as_printed_fails_at_t0_when_lambda_is_below_one
+    printed = theorem24(fig23, 0.1, formulas="thesis")
+    report = validate(fig23, gains, 0.1, 0.01, runs=2, duration=2.0, jobs=1,
+                      bound=bound_constants(printed, gains), tolerance=1.0)
     assert report.bound["violations"] == 2 and report.bound["worst_ratio"] > 1

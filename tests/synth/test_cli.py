@@ -41,7 +41,9 @@ def test_json_keys(default_json, fig23_result):
     assert set(d["bounds"]) == {"theta_max", "lambda_max", "cbar_min"}
     assert set(d["gains"]) == {"theta", "lambda", "cbar"}
     assert set(d["guarantees"]) == {"decay_rate", "ultimate_bound"}
-    assert d["formulas"] == "thesis"
+    assert d["formulas"] == "corrected"  # the verified corrections are the default
+    names = {x["name"] for x in d["formula_differences"]}
+    assert {"beta", "ultimate_bound", "lemma16_c", "lemma16_k"} <= names
     assert d["P"] == [[1, -1], [-1, 2]] and d["Q"] == [[1, 1], [1, 2]]
     assert d["K_o"] == [[2], [1]] and d["K_c"] == [[1, 2]]
     assert len(d["omega"]) == 10 and d["tau_M"] == 0.1 and d["tau_m"] == 0.01

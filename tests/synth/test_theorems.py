@@ -60,7 +60,10 @@ def test_every_constant_of_the_default_example(fig23, fig23_result):
     varrho = (2 - math.sqrt(2)) / 4
     assert v["varrho"] == pytest.approx(varrho, rel=1e-15)
     assert v["varrho_bar"] == pytest.approx(varrho / (4 * expected["k3"]), rel=REL)  # (A.43)
-    assert v["beta"] == pytest.approx(8 * expected["k2"] / expected["l1"], rel=1e-9)  # (A.52)
+    # (A.52) corrected (erratum E-step5-k): 8 (k2_bar + sqrt(eps) k6) / l1 at the gains
+    eps_gain = v["lam"] / v["theta"]
+    beta = 8 * (expected["k2_bar"] + math.sqrt(eps_gain) * expected["k6"]) / expected["l1"]
+    assert v["beta"] == pytest.approx(beta, rel=1e-9)
     assert v["cbar_min"] == pytest.approx(wmax / rho, rel=1e-9)  # (2.22)
 
 
@@ -92,9 +95,28 @@ def test_bounds_and_guarantees_are_consistent(fig23_result):
     assert g["cbar"] >= v["cbar_min"]
     assert r.is_admissible(g["theta"], g["lambda"], g["cbar"])
     assert r.guarantees["decay_rate"] == pytest.approx(g["lambda"] / 8, rel=REL)  # (2.23)
-    assert r.guarantees["ultimate_bound"] == pytest.approx(v["beta"] * 0.0625 / g["lambda"],
-                                                           rel=REL)
+    # corrected (2.23) (erratum E-A.45): beta delta0 / (lambda min(1, lambda))
+    assert r.guarantees["ultimate_bound"] == pytest.approx(
+        v["beta"] * 0.0625 / (g["lambda"] * min(1.0, g["lambda"])), rel=REL)
     assert v["lambda_max"] == pytest.approx(v["epsilon_star"] * v["theta_max"], rel=REL)
+
+
+def test_thesis_formula_set_as_printed(fig23):
+    """``formulas="thesis"``: (A.52) beta = 8 k2 / l1 and (2.23) beta delta0 / lambda."""
+    r = theorem24(fig23, 0.1, delta0=0.0625, formulas="thesis", omega_method="lmi")
+    v = r.values
+    assert r.formulas == "thesis"
+    assert v["beta"] == pytest.approx(8 * v["k2"] / v["l1"], rel=REL)
+    assert v["ultimate_bound"] == pytest.approx(v["beta"] * 0.0625 / v["lam"], rel=REL)
+    assert v["lemma16_c"] == pytest.approx(v["k3"] * (v["lam"] / v["theta"]) ** 1.5
+                                           * v["theta"] ** 4, rel=REL)
+    assert r.formula_differences() == []  # nothing to compare against itself
+    corrected = theorem24(fig23, 0.1, delta0=0.0625, omega_method="lmi")
+    # the region does not change: only beta, the ultimate bound and Lemma 16's c and k do
+    for name in ("theta_max", "lambda_max", "cbar_min", "epsilon_star", "k1", "k4"):
+        assert corrected.values[name] == pytest.approx(v[name], rel=1e-12), name
+    assert corrected.values["ultimate_bound"] / v["ultimate_bound"] == pytest.approx(
+        1 / v["lam"], rel=1e-3)
 
 
 def test_region_is_tight(fig23_result):
@@ -191,18 +213,31 @@ def test_theorem29_values(switching):
     # Lemma 16 at the gains, (A.37)-(A.39), and K of (B.3)
     theta, lam = r.gains["theta"], r.gains["lambda"]
     k3 = r.per_graph[0]["k3"]
-    c = k3 * (lam / theta) ** 1.5 * theta**4
+    c = k3 * theta**2  # corrected (A.39), erratum E-A.39
     nu = min(lam / 4, theta / 4) / math.sqrt(2)
     kappa = 1 - 2 * c * 0.2 / (theta / 4)
     K = 2 * max(1, c * 0.2**2 * math.exp(nu * kappa * 0.2))
     assert v["K_switch"] == pytest.approx(K, rel=REL)
-    assert v["adt_threshold"] == pytest.approx((8 * math.log(math.sqrt(beta_bar) * K) - 1) / lam,
-                                               rel=REL)
+    # corrected (2.34) (errata E-B.3, E-B.9, E-B.13), N = 4 followers
+    threshold = 8 * math.log(2 * K * max(math.sqrt(beta_bar), 2.0)) / lam + 0.2
+    assert v["adt_threshold"] == pytest.approx(threshold, rel=REL)
+    assert v["dwell_time_min"] == 0.2
     # the common gains satisfy every graph's conditions
     assert r.gains["cbar"] >= v["cbar_min_switching"]
     assert theta < v["theta_max"]
     assert all(lam < g["epsilon_star"] * theta for g in r.per_graph)
     assert v["epsilon_star"] == min(g["epsilon_star"] for g in r.per_graph)
+
+
+def test_theorem29_thesis_threshold_as_printed():
+    nets = [n for n, _ in resolve_graphs("thesis-fig-2.16")]
+    r = theorem29(nets, 0.2, formulas="thesis", omega_method="lmi")
+    v = r.values
+    c = v["k3"] * (v["lam"] / v["theta"]) ** 1.5 * v["theta"] ** 4
+    assert v["lemma16_c"] == pytest.approx(c, rel=REL)
+    assert v["adt_threshold"] == pytest.approx(
+        (8 * math.log(v["beta_switch"] * v["K_switch"]) - 1) / v["lam"], rel=REL)
+    assert v["dwell_time_min"] == 0.0
 
 
 def test_theorem29_input_errors():

@@ -118,7 +118,7 @@ def _segments(model, switching, times, duration):
     return [(starts[k], modes[k], bounds[k], bounds[k + 1]) for k in range(len(starts))]
 
 
-def simulate(scenario, method="exact", extra_acceleration=None):
+def simulate(scenario, method="exact", extra_acceleration=None, times=None):
     """Simulate ``scenario`` and return a :class:`~sim_validate.result.SimulationResult`.
 
     Parameters
@@ -131,6 +131,9 @@ def simulate(scenario, method="exact", extra_acceleration=None):
     extra_acceleration : callable, optional
         ``extra(t, r, v) -> (N, m)`` added to every follower's input (nonlinear extensions such
         as collision avoidance); ``r, v`` have shape (N + 1, m), index 0 the leader.
+    times : array_like, optional
+        Output instants to use instead of the multiples of ``output_dt`` (sorted, within
+        ``[0, duration]``).
 
     Divergence (non-finite states or states beyond ``1e10`` times the scale of the problem)
     stops the run; the result then reports ``diverged_at`` and holds the trajectory up to it.
@@ -140,6 +143,7 @@ def simulate(scenario, method="exact", extra_acceleration=None):
     if extra_acceleration is not None and method == "exact":
         raise ValueError("a nonlinear extra acceleration needs method='ode'")
     start_clock = time.perf_counter()
+    requested = times
     sc = scenario
     model = LoopModel(sc.networks, sc.gains)
     schedule = build_schedule(model, sc.tau_m, sc.tau_M, sc.duration, sc.seed, sc.switching,
@@ -148,7 +152,13 @@ def simulate(scenario, method="exact", extra_acceleration=None):
     if sc.packet_loss > 0:
         schedule, violations = with_packet_loss(schedule, sc.packet_loss, sc.seed, sc.tau_M)
     times, links = event_arrays(model, schedule)
-    t_out = output_times(sc.duration, sc.output_dt)
+    if requested is None:
+        t_out = output_times(sc.duration, sc.output_dt)
+    else:
+        t_out = np.asarray(requested, dtype=float)
+        if t_out.ndim != 1 or t_out.size == 0 or np.any(np.diff(t_out) < 0) or \
+                t_out[0] < 0 or t_out[-1] > sc.duration:
+            raise ValueError("times must be a sorted, non-empty array within [0, duration]")
     if method == "ode":
         from .reference import simulate_reference
 

@@ -117,6 +117,14 @@ def _matrix_lines(result):
     return lines
 
 
+def _established_line(result):
+    g = result.established
+    if g.established:
+        return f"  {g.theorem}: established by the checked proof ({g.reason})"
+    return (f"  {g.theorem}: NOT ESTABLISHED with formula set '{result.formulas}' — {g.reason} "
+            f"[{', '.join(g.errata)}]; the numbers above are printed for comparison only")
+
+
 def _difference_lines(result):
     diffs = result.formula_differences()
     if not diffs:
@@ -171,6 +179,7 @@ def format_theorem24(result, example=None):
         f"  ultimate bound {get_formula_set(f)['ultimate_bound'].expression} = "
         f"{format_number(v['ultimate_bound'])}"
         + ("  (exponential consensus: delta0 = 0)" if result.delta0 == 0 else ""),
+        _established_line(result),
     ]
     out += _difference_lines(result)
     out += compare_thesis_gains(result, example)
@@ -225,6 +234,7 @@ def format_theorem29(result):
         f"  dwell time needed by the proof: tau_d >= {format_number(v['dwell_time_min'])} s",
         f"  decay rate between switchings lambda/8 = {format_number(v['lam'] / 8)} 1/s",
     ]
+    out.append(_established_line(result))
     out += _difference_lines(result)
     for note in result.notes:
         out.append(f"Note: {note}")

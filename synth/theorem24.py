@@ -158,8 +158,16 @@ class Theorem24Result:
             "gains": dict(self.gains),
             "guarantees": self.guarantees,
             "formula_differences": self.formula_differences(),
+            "established": self.established.as_dict(),
             "notes": list(self.notes),
         }
+
+    @property
+    def established(self):
+        """Whether the checked proof establishes (2.23) with this formula set (guarantees)."""
+        from .guarantees import guarantee
+
+        return guarantee("Theorem 24", self.formulas, self.gains["lambda"])
 
     def formula_differences(self, other="thesis"):
         """The quantities whose formula differs from set ``other``, with both values."""

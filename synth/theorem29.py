@@ -131,8 +131,16 @@ class Theorem29Result:
                 "lemma16": {k[len("lemma16_"):]: v[k] for k in v if k.startswith("lemma16_")},
             },
             "formula_differences": self.formula_differences(),
+            "established": self.established.as_dict(),
             "notes": list(self.notes),
         }
+
+    @property
+    def established(self):
+        """Whether the checked proof establishes the ADT result with this formula set."""
+        from .guarantees import guarantee
+
+        return guarantee("Theorem 29", self.formulas)
 
     def formula_differences(self, other="thesis"):
         """The set-level quantities whose formula differs from set ``other``, both values."""

@@ -1,0 +1,136 @@
+"""Command-line interface ``proofs-check``.
+
+``proofs-check [--only REF] [--json] [--evidence DIR] [--examples N]``
+
+Runs the machine checks of the thesis's proofs (all, or those whose id or thesis reference
+matches REF, e.g. ``--only "(A.45)"`` or ``--only "Theorem 29"``) and prints a table: check id,
+thesis references, kind, status, worst ratio or residual, a one-line detail; then the errata
+the failing checks point to.  Exit status 0 when every check is verified or its failure is
+explained by a registered erratum; 1 otherwise; 2 for bad arguments.
+"""
+
+import argparse
+import json
+import math
+import os
+import sys
+
+from synth.exceptions import EXIT_INPUT
+
+__all__ = ["get_parser", "main", "summarize"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):
+        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
+
+
+def _count(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1: {text!r}")
+    return value
+
+
+def get_parser():
+    parser = _Parser(prog="proofs-check", description="Machine-check every step of the proofs "
+                     "of Ajwad (2020) and list the errata.")
+    parser.add_argument("--only", metavar="REF", help="only checks whose id or thesis reference "
+                        "matches REF, e.g. '(A.45)', 'Lemma 16', 'Theorem 29'")
+    parser.add_argument("--json", action="store_true", help="print {checks, errata} as JSON")
+    parser.add_argument("--evidence", metavar="DIR", default="proofs-out/evidence",
+                        help="where refuted trajectory checks save their trajectories")
+    parser.add_argument("--examples", type=_count, default=200,
+                        help="random instances per property-based check (default 200)")
+    parser.add_argument("--seed", type=int, default=20201201, help="base seed")
+    return parser
+
+
+def summarize(checks):
+    """``(ok, unexplained)``: whether every check passed or is explained by an erratum."""
+    from .errata import errata_by_id
+
+    known = errata_by_id()
+    unexplained = [c for c in checks if c.result.status != "verified"
+                   and c.result.erratum not in known]
+    return not unexplained, unexplained
+
+
+def _value(v):
+    if v is None:
+        return "-"
+    if isinstance(v, float) and (math.isinf(v) or math.isnan(v)):
+        return str(v)
+    return f"{v:.4g}"
+
+
+def main(argv=None):
+    """Run ``proofs-check`` and return the exit status."""
+    args = get_parser().parse_args(argv)
+    try:
+        from .context import Context
+        from .errata import consequences, errata_by_id
+        from .registry import run_checks, select
+
+        if not select(args.only):
+            print(f"proofs-check: error: no check matches {args.only!r}", file=sys.stderr)
+            return EXIT_INPUT
+        ctx = Context(evidence_dir=args.evidence, seed=args.seed, examples=args.examples)
+        checks = run_checks(args.only, ctx)
+        ok, unexplained = summarize(checks)
+        known = errata_by_id()
+        cited = {c.result.erratum for c in checks if c.result.erratum}
+        cons = consequences(ctx)
+        errata = [{"id": e.id, "refs": list(e.refs), "thesis": e.thesis,
+                   "corrected": e.corrected, "evidence": list(e.evidence),
+                   "severity": e.severity, "consequence": cons.get(e.id, "")}
+                  for e in known.values() if args.only is None or e.id in cited]
+        if args.json:
+            print(json.dumps({"checks": [c.as_dict() for c in checks], "errata": errata,
+                              "ok": ok}, indent=2, allow_nan=True))
+        else:
+            _table(checks, errata, unexplained)
+        return 0 if ok else 1
+    except KeyboardInterrupt:
+        print("proofs-check: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:
+        if os.environ.get("SYNTH_DEBUG"):
+            raise
+        print(f"proofs-check: internal error: {type(exc).__name__}: {exc} "
+              "(set SYNTH_DEBUG=1 for a traceback)", file=sys.stderr)
+        return 1
+
+
+def _table(checks, errata, unexplained):
+    rows = [(c.id, " ".join(c.refs), c.kind, c.result.status, _value(c.result.value),
+             (f"[{c.result.erratum}] " if c.result.erratum else "") + c.result.detail)
+            for c in checks]
+    widths = [max(len(r[k]) for r in rows + [("check", "refs", "kind", "status", "value", "")])
+              for k in range(5)]
+    widths[1] = min(widths[1], 36)
+    head = ("check", "refs", "kind", "status", "value")
+    print("  ".join(h.ljust(w) for h, w in zip(head, widths)) + "  detail")
+    for r in rows:
+        refs = r[1] if len(r[1]) <= widths[1] else r[1][:widths[1] - 1] + "…"
+        detail = r[5] if len(r[5]) <= 160 else r[5][:159] + "…"
+        print("  ".join(x.ljust(w) for x, w in zip((r[0], refs, r[2], r[3], r[4]), widths))
+              + "  " + detail)
+    counts = {s: sum(c.result.status == s for c in checks) for s in ("verified", "refuted",
+                                                                      "undecided")}
+    print(f"\n{len(checks)} checks: {counts['verified']} verified, {counts['refuted']} refuted, "
+          f"{counts['undecided']} undecided; {len(errata)} errata")
+    for e in errata:
+        print(f"  {e['id']} [{e['severity']}] {', '.join(e['refs'])}: {e['corrected']}")
+        print(f"      consequence: {e['consequence']}")
+    if unexplained:
+        print("\nNOT EXPLAINED by the errata registry:")
+        for c in unexplained:
+            print(f"  {c.id}: {c.result.status}: {c.result.detail}")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

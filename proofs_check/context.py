@@ -1,0 +1,72 @@
+"""Shared, cached inputs of the checks: the default example, its certificates, simulations."""
+
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["Context", "DEFAULT_TAU_M", "DEFAULT_DELTA0"]
+
+#: The default example's τ_M (Figure 2.3, §2.4.2).
+DEFAULT_TAU_M = 0.1
+#: The thesis's bound on its sinusoidal leader input 0.0625 sin(0.25 t).
+DEFAULT_DELTA0 = 0.0625
+
+
+class Context:
+    """Expensive objects computed once per run of the checks.
+
+    Parameters
+    ----------
+    evidence_dir : path, optional
+        Where refuted trajectory checks save their trajectories (default
+        ``proofs-out/evidence``); ``None`` keeps nothing on disk.
+    seed : int
+        Base seed of the random instances (every check derives its own stream from it).
+    examples : int
+        Number of random instances of each property-based check.
+    """
+
+    def __init__(self, evidence_dir="proofs-out/evidence", seed=20201201, examples=200):
+        self.evidence_dir = Path(evidence_dir) if evidence_dir is not None else None
+        self.seed = seed
+        self.examples = examples
+        self._simulations = {}
+
+    def rng(self, salt):
+        """A reproducible generator for the check named ``salt``."""
+        digest = sum((k + 1) * ord(ch) for k, ch in enumerate(str(salt)))
+        return np.random.default_rng([self.seed, digest])
+
+    @cached_property
+    def network(self):
+        from synth.examples import load_example
+
+        return load_example("thesis-fig-2.3")
+
+    def theorem24(self, formulas, tau_M=DEFAULT_TAU_M, delta0=DEFAULT_DELTA0):
+        """Theorem 24 on the default example with a formula set (cached)."""
+        key = ("t24", formulas, tau_M, delta0)
+        if key not in self._simulations:
+            from synth.theorem24 import theorem24
+
+            self._simulations[key] = theorem24(self.network, tau_M, delta0=delta0,
+                                               formulas=formulas)
+        return self._simulations[key]
+
+    def simulate(self, key, scenario, **kwargs):
+        """``sim_validate.simulate.simulate(scenario)``, cached under ``key``."""
+        if key not in self._simulations:
+            from sim_validate.simulate import simulate
+
+            self._simulations[key] = simulate(scenario, **kwargs)
+        return self._simulations[key]
+
+    def save_evidence(self, name, **arrays):
+        """Save arrays as ``<evidence_dir>/<name>.npz`` and return the path (or a note)."""
+        if self.evidence_dir is None:
+            return "(evidence not saved: no evidence directory)"
+        self.evidence_dir.mkdir(parents=True, exist_ok=True)
+        path = self.evidence_dir / f"{name}.npz"
+        np.savez_compressed(path, **arrays)
+        return str(path)

@@ -40,6 +40,13 @@ def _finite_float(text):
     return value
 
 
+def _positive_float(text):
+    value = _finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0: {text!r}")
+    return value
+
+
 def _positive_int(text):
     try:
         value = int(text)
@@ -83,7 +90,44 @@ def get_parser():
                        help="how Omega is computed (default auto: optimised LMI for small "
                        "graphs, M-matrix closed form for large ones)")
     gains.add_argument("--json", action="store_true", help="print one JSON object")
+    gains.add_argument("--tune", action="store_true", help="also tune (theta, lambda, cbar) "
+                       "with the sampled-data certificates of 'synth tune' (slower)")
     gains.set_defaults(handler=_cmd_gains)
+
+    cert = sub.add_parser("certify", help="certify given gains with a sampled-data LMI",
+                          description="Certify exponential stability of the loop (2.17)-(2.19) "
+                          "with the given gains for sampling intervals up to tau_M (LMIs "
+                          "re-verified in numpy).  Exit 0 when certified, 3 when not.")
+    cert.add_argument("graph", metavar="GRAPH", help="graph file or embedded example")
+    cert.add_argument("--theta", type=_positive_float, required=True)
+    cert.add_argument("--lambda", dest="lam", type=_positive_float, required=True)
+    cert.add_argument("--cbar", type=_positive_float, required=True)
+    cert.add_argument("--tau-M", dest="tau_M", type=_positive_float, required=True)
+    cert.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=0.0)
+    cert.add_argument("--method", default="wirtinger", choices=("jensen", "wirtinger",
+                                                                "looped"))
+    cert.add_argument("--max-tau-M", action="store_true",
+                      help="also report the largest certified tau_M (bisection)")
+    cert.add_argument("--decay", action="store_true",
+                      help="also report the largest certified decay rate (bisection)")
+    cert.add_argument("--delta0", type=_finite_float, default=None, metavar="X",
+                      help="also certify an ultimate bound on sum ||e_i|| for ||u0|| <= X")
+    cert.add_argument("--no-decompose", action="store_true",
+                      help="certify the whole loop instead of its strongly connected blocks")
+    cert.add_argument("--json", action="store_true")
+    cert.set_defaults(handler=_cmd_certify)
+
+    tune = sub.add_parser("tune", help="search (theta, lambda, cbar) maximising the certified "
+                          "decay rate")
+    tune.add_argument("graph", metavar="GRAPH")
+    tune.add_argument("--tau-M", dest="tau_M", type=_positive_float, required=True)
+    tune.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=0.0)
+    tune.add_argument("--method", default="wirtinger", choices=("jensen", "wirtinger",
+                                                                "looped"))
+    tune.add_argument("--budget", type=_positive_int, default=24,
+                      help="gain triples to evaluate (default 24)")
+    tune.add_argument("--json", action="store_true")
+    tune.set_defaults(handler=_cmd_tune)
 
     examples = sub.add_parser("examples", help="list the embedded examples, or print one")
     examples.add_argument("name", nargs="?", help="print this example as a graph file")
@@ -144,9 +188,96 @@ def _cmd_gains(args, out):
 
         result = theorem29([net for net, _ in graphs], tau_M, **options)
         text = None if args.json else format_theorem29(result)
+    tuned = None
+    if args.tune and len(graphs) == 1:
+        from .netcert import tune
+
+        tuned = tune(graphs[0][0], tau_M, tau_m)
     if args.json:
-        text = json.dumps(result.to_dict(), indent=2, allow_nan=False)
+        data = result.to_dict()
+        if tuned is not None:
+            data["tuned"] = tuned.as_dict()
+        text = json.dumps(data, indent=2, allow_nan=False)
+    elif tuned is not None:
+        text += "\n\n" + _format_tune(tuned, tau_M)
     out.write(text + "\n")
+    return 0
+
+
+def _one_graph(spec):
+    graphs = _resolve([spec])
+    if len(graphs) != 1:
+        raise InputError(f"{spec}: expected one graph, not a switching set")
+    network = graphs[0][0]
+    from .theorem24 import check_network
+
+    check_network(network)
+    return network
+
+
+def _check_sampling(tau_m, tau_M):
+    from ._validate import sampling_bounds
+
+    return sampling_bounds(tau_m, tau_M)
+
+
+def _format_certificate(c):
+    g = c.gains
+    lines = [f"synth certify: theta = {g['theta']:g}, lambda = {g['lambda']:g}, cbar = "
+             f"{g['cbar']:g}, sampling intervals in [{c.tau_m:g}, {c.tau_M:g}] s, method "
+             f"{c.method}",
+             f"  {'CERTIFIED' if c.certified else 'NOT CERTIFIED'}: {c.status}"
+             + (f" (verified margin {c.margin:.3g})" if c.margin is not None else "")]
+    if c.decomposed:
+        lines.append(f"  the loop is block-triangular: {len(c.components)} blocks (strongly "
+                     "connected components) certified separately")
+    if c.decay_rate is not None:
+        lines.append(f"  certified decay rate: {c.decay_rate:.4g} 1/s")
+    if c.tau_M_max is not None:
+        lines.append(f"  largest certified tau_M: {c.tau_M_max:.4g} s")
+    if c.delta0 is not None:
+        ub = "none certified" if c.ultimate_bound is None else f"{c.ultimate_bound:.4g}"
+        lines.append(f"  ultimate bound on sum_i ||e_i|| for ||u0|| <= {c.delta0:g}: {ub}")
+    lines.append(f"  {c.solve_seconds:.2f} s")
+    return "\n".join(lines)
+
+
+def _cmd_certify(args, out):
+    from .netcert import certify_network
+
+    network = _one_graph(args.graph)
+    tau_m, tau_M = _check_sampling(args.tau_m, args.tau_M)
+    if args.delta0 is not None and args.delta0 < 0:
+        raise InputError(f"delta0 must be >= 0, got {args.delta0!r}")
+    cert = certify_network(network, args.theta, args.lam, args.cbar, tau_M, tau_m, args.method,
+                           decay=args.decay, max_tau=args.max_tau_M, delta0=args.delta0,
+                           decompose=not args.no_decompose)
+    if args.json:
+        out.write(json.dumps(cert.as_dict(), indent=2, allow_nan=False) + "\n")
+    else:
+        out.write(_format_certificate(cert) + "\n")
+    return 0 if cert.certified else 3
+
+
+def _format_tune(t, tau_M):
+    g = t.gains
+    return (f"Tuned gains (synth tune, certified decay rate at tau_M = {tau_M:g} s)\n"
+            f"  theta = {g['theta']:.4g}, lambda = {g['lambda']:.4g}, cbar = {g['cbar']:.4g}: "
+            f"decay rate {t.decay_rate:.4g} 1/s ({t.certificate.method} certificate, "
+            f"margin {t.certificate.margin:.3g}); {len(t.evaluated)} candidates in "
+            f"{t.seconds:.1f} s")
+
+
+def _cmd_tune(args, out):
+    from .netcert import tune
+
+    network = _one_graph(args.graph)
+    tau_m, tau_M = _check_sampling(args.tau_m, args.tau_M)
+    result = tune(network, tau_M, tau_m, args.method, args.budget)
+    if args.json:
+        out.write(json.dumps(result.as_dict(), indent=2, allow_nan=False) + "\n")
+    else:
+        out.write(_format_tune(result, tau_M) + "\n")
     return 0
 
 

@@ -1,0 +1,767 @@
+"""Certificates of exponential stability under asynchronous sampling, far less conservative
+than Theorem 24 — LMIs in cvxpy, solved with Clarabel, every solution re-verified.
+
+For a :class:`synth.sampled.SampledDataSystem` (``ξ̇ = 𝒜ξ + Gz + Dw``, ``ż_l = E_lξ + F_lz``,
+``z_l`` reset to 0 at each instant of clock ``li``, intervals at most ``τ_M``, clocks
+independent), write ``ζ = [ξ; z]``, ``ξ̇ = M_ξ ζ``, ``ż = M_z ζ`` and let ``s_l`` be the time since
+clock ``li``'s last instant and ``d_l`` the time to its next one.  Each method builds a functional
+``V >= ||ξ||²_P`` that never jumps up at a reset and proves ``V̇ + 2αV <= 0`` between resets,
+hence ``||ξ(t)|| <= c e^{-αt} ||ξ(0)||`` whatever the (independent) sampling sequences.
+
+Methods (``method=`` registry :data:`METHODS`)
+----------------------------------------------
+``"jensen"`` — input-delay Lyapunov–Krasovskii functional with Jensen's inequality
+    [Fri04]_, [FSR04]_: ``V = ξ^T P ξ + Σ_l ∫_{t-τ_M}^t e^{2α(σ-t)} (σ - t + τ_M)
+    ż_l^T R_l ż_l dσ`` (``P ≻ 0``, ``R_l ⪰ 0``; continuous), whose derivative has
+    ``τ_M ż_l^T R_l ż_l - ∫_{t-τ_M}^t e^{2α(σ-t)} ż_l^T R_l ż_l <= τ_M ż_l^T R_l ż_l -
+    e^{-2ατ_M} ∫_{t-s_l}^t ż_l^T R_l ż_l``; Jensen's inequality
+    ``∫_{t-s}^t ż^T R ż >= z^T R z / s >= z^T R z / τ_M`` (``z(t - s) = 0``) gives the LMI
+    ``He(J_ξ^T P M_ξ) + 2α J_ξ^T P J_ξ + Σ_l (τ_M M_{z,li}^T R_l M_{z,li}
+    - (e^{-2ατ_M}/τ_M) J_{z,li}^T R_l J_{z,li}) ≺ 0``.
+``"wirtinger"`` — Wirtinger's inequality [LF12]_, [SG13]_: the functional
+    ``V_W,li = ∫_{t-s_l}^t e^{2α(σ-t)} (τ_M² ż_l^T W_l ż_l - e^{-2ατ_M} (π²/4) z_l^T W_l z_l) dσ``
+    is non-negative because ``∫_0^s z^T W z <= (4 s²/π²) ∫_0^s ż^T W ż`` for ``z(0) = 0``
+    (Wirtinger), and vanishes at resets; the LMI is the Jensen one with ``τ_M² W_l`` and
+    ``(π²/4) e^{-2ατ_M} W_l`` (the penalty is π²/4 times larger for the same cost).
+``"looped"`` — Wirtinger plus looped terms [Seu12]_: ``Σ_l d_l q_l(ζ)`` with
+    ``q_l = 2ξ^T N_l z_l + z_l^T S_l z_l``; each term vanishes just before clock ``li``'s instant
+    (``d_l -> 0``) and just after it (``z_l = 0``), so V is continuous; ``V >= ||ξ||²_P`` is
+    guaranteed by ``[[P, N], [N^T, S/τ_M]] ≻ 0``.  ``V̇ + 2αV = ζ^T(Φ_0 + Σ_l d_l Φ_l)ζ`` is
+    affine in every ``d_l ∈ [0, τ_M]``: the LMI is imposed at the ``2^L`` vertices for up to
+    :data:`VERTEX_LIMIT` clocks, and through Young's inequality
+    ``d_l He(V_l U_l^T) ⪯ τ_M (U_l T_l U_l^T + V_l T_l^{-1} V_l^T)`` (a Schur complement) beyond.
+``"clock"`` — a clock-dependent quadratic Lyapunov function [Bri13]_ for one clock (e.g.
+    synchronous sampling): ``V = ζ^T 𝒫(d) ζ`` with ``𝒫`` piecewise linear on a uniform grid of
+    ``segments`` intervals of ``[0, τ_M]``; flow ``-𝒫' + He(𝒫 M) + 2α𝒫 ≺ 0`` at both ends of
+    every segment (exact: affine in d there) and jump ``J 𝒫(h) J ⪯ 𝒫(0)`` for every
+    ``h ∈ [τ_m, τ_M]`` (at the grid nodes, with τ_m added: exact for the same reason).
+
+Every solution is re-verified outside the solver: the LMI matrices are assembled again in numpy
+from the returned variables (from the definitions above, not from the solver's data) and must be
+negative definite (Lyapunov matrices positive definite) with a margin scaled to their norm; an
+inaccurate or failed solve is "not certified", never "certified".
+
+References
+----------
+.. [Fri04] E. Fridman, A. Seuret, J.-P. Richard, "Robust sampled-data stabilization of linear
+   systems: an input delay approach", Automatica 40(8), 2004 (0.869 on the benchmark).
+.. [FSR04] E. Fridman, "A refined input delay approach to sampled-data control", Automatica
+   46(2), 2010.
+.. [LF12] K. Liu, E. Fridman, "Wirtinger's inequality and Lyapunov-based sampled-data
+   stabilization", Automatica 48(1), 2012 (1.69 on the benchmark).
+.. [SG13] A. Seuret, F. Gouaisbaut, "Wirtinger-based integral inequality: application to
+   time-delay systems", Automatica 49(9), 2013.
+.. [Seu12] A. Seuret, "A novel stability analysis of linear systems under asynchronous
+   samplings", Automatica 48(1), 2012 (1.7279 on the benchmark).
+.. [Bri13] C. Briat, "Convex conditions for robust stability analysis and stabilization of
+   linear aperiodic impulsive and sampled-data systems under dwell-time constraints",
+   Automatica 49(11), 2013.
+"""
+
+import itertools
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sps
+
+from .exceptions import InputError
+
+__all__ = ["METHODS", "Certificate", "certify", "max_tau_M", "decay_rate", "ultimate_bound",
+           "VERTEX_LIMIT", "VERIFY_TOLERANCE"]
+
+#: Up to this many clocks the looped method imposes its LMI at every vertex (2^L of them).
+VERTEX_LIMIT = 3
+#: Relative margin the verification demands: λ_max(Φ) <= -tol ||Φ||, λ_min(P) >= tol ||P||.
+VERIFY_TOLERANCE = 1e-9
+#: Strictness imposed in the solver, relative to the normalisation P ⪰ I.
+_STRICT = 1e-7
+
+METHODS = ("jensen", "wirtinger", "looped", "clock")
+
+
+@dataclass
+class Certificate:
+    """The outcome of one certification.
+
+    Attributes
+    ----------
+    certified : bool
+        True only when the solver returned ``optimal`` *and* the independent verification
+        passed.
+    method : str
+    tau_M, tau_m, alpha : float
+    margin : float or None
+        The verified relative margin (min over the LMIs of ``-λ_max/||·||``).
+    status : str
+        Solver status, or why it is not certified.
+    solve_seconds : float
+    values : dict
+        The verified decision variables (numpy arrays).
+    mu : float or None
+        The ``L2`` gain-type constant of the ultimate-bound certificate, when computed.
+    """
+
+    certified: bool
+    method: str
+    tau_M: float
+    tau_m: float
+    alpha: float
+    margin: float | None
+    status: str
+    solve_seconds: float
+    values: dict = field(default_factory=dict, repr=False)
+    mu: float | None = None
+
+    def as_dict(self):
+        return {"certified": self.certified, "method": self.method, "tau_M": self.tau_M,
+                "tau_m": self.tau_m, "alpha": self.alpha, "margin": self.margin,
+                "status": self.status, "solve_seconds": self.solve_seconds}
+
+
+# ---------------------------------------------------------------------- sparse affine builder
+class _Affine:
+    """Accumulates ``vec(Φ) = Σ_k x_k C_k`` (row-major, m x m) for groups of coefficients."""
+
+    def __init__(self, m):
+        self.m = m
+        self.rows, self.cols, self.data = [], [], []
+
+    def add(self, k, rows, cols, vals):
+        m = self.m
+        self.rows.append(np.asarray(rows) * m + np.asarray(cols))
+        self.cols.append(np.full(len(vals), k))
+        self.data.append(np.asarray(vals, dtype=float))
+
+    def matrix(self, nvar):
+        if not self.rows:
+            return sps.csr_matrix((self.m * self.m, nvar))
+        T = sps.csr_matrix((np.concatenate(self.data), (np.concatenate(self.rows),
+                                                         np.concatenate(self.cols))),
+                           shape=(self.m * self.m, nvar))
+        T.sum_duplicates()
+        return T
+
+
+def _outer_sym(acc, k, u_idx, u_val, v_idx, v_val, scale=1.0):
+    """Add ``scale (u v^T + v u^T)`` for sparse vectors u, v to coefficient k."""
+    if len(u_idx) == 0 or len(v_idx) == 0:
+        return
+    r = np.repeat(u_idx, len(v_idx))
+    c = np.tile(v_idx, len(u_idx))
+    val = scale * np.outer(u_val, v_val).ravel()
+    acc.add(k, np.r_[r, c], np.r_[c, r], np.r_[val, val])
+
+
+def _sparse_rows(M):
+    rows = []
+    for r in np.asarray(M):
+        idx = np.flatnonzero(r)
+        rows.append((idx, r[idx]))
+    return rows
+
+
+class _Vars:
+    """Decision variables as one vector, with named structured blocks."""
+
+    def __init__(self):
+        self.size = 0
+        self.blocks = {}
+
+    def sym(self, name, indices):
+        """A symmetric matrix variable supported on ``indices`` (basis of pairs a <= b)."""
+        indices = np.asarray(indices)
+        pairs = [(int(indices[a]), int(indices[b])) for a in range(len(indices))
+                 for b in range(a, len(indices))]
+        start = self.size
+        self.size += len(pairs)
+        self.blocks.setdefault(name, []).append(("sym", start, pairs))
+        return start, pairs
+
+    def general(self, name, rows, cols):
+        pairs = [(int(r), int(c)) for r in rows for c in cols]
+        start = self.size
+        self.size += len(pairs)
+        self.blocks.setdefault(name, []).append(("gen", start, pairs))
+        return start, pairs
+
+    def scalar(self, name):
+        start = self.size
+        self.size += 1
+        self.blocks.setdefault(name, []).append(("scalar", start, None))
+        return start
+
+    def value(self, x, name, shape, index=0):
+        kind, start, pairs = self.blocks[name][index]
+        if kind == "scalar":
+            return float(x[start])
+        M = np.zeros(shape)
+        for k, (a, b) in enumerate(pairs):
+            M[a, b] += x[start + k]
+            if kind == "sym" and a != b:
+                M[b, a] += x[start + k]
+        return M
+
+
+def _structure(system):
+    return system.blocks if system.blocks is not None else [np.arange(system.n)]
+
+
+def _validate(system, tau_M, tau_m, method, alpha):
+    if method not in METHODS:
+        raise ValueError(f"unknown method {method!r} (valid: {', '.join(METHODS)})")
+    if not (np.isfinite(tau_M) and tau_M > 0):
+        raise InputError(f"tau_M must be finite and > 0, got {tau_M!r}")
+    if not (np.isfinite(tau_m) and 0 <= tau_m < tau_M):
+        raise InputError(f"need 0 <= tau_m < tau_M, got tau_m = {tau_m!r}, tau_M = {tau_M!r}")
+    if not (np.isfinite(alpha) and alpha >= 0):
+        raise InputError(f"the decay rate must be finite and >= 0, got {alpha!r}")
+    if method == "clock" and system.L != 1:
+        raise ValueError(f"method 'clock' needs a single clock (synchronous sampling); the "
+                         f"system has {system.L} clocks")
+
+
+# ------------------------------------------------------------------------------ the LMIs
+def _problem(system, method, with_input=False, segments=32):
+    """Build the cvxpy problem once; τ-dependent coefficients are Parameters (DPP)."""
+    import cvxpy as cp
+
+    n, p = system.n, system.p
+    q = system.D.shape[1] if with_input else 0
+    m = n + p + q
+    Mx = np.hstack([system.A, system.G, system.D if with_input else np.zeros((n, 0))])
+    Mz = np.hstack([system.E, system.F, np.zeros((p, q))])
+    vars_ = _Vars()
+    par = {"tau": cp.Parameter(nonneg=True), "tau2": cp.Parameter(nonneg=True),
+           "pen": cp.Parameter(nonneg=True), "two_alpha": cp.Parameter(nonneg=True),
+           "inv_tau": cp.Parameter(nonneg=True)}
+    if method == "clock":
+        return _clock_problem(system, par, segments)
+    # P on the structure blocks
+    P_parts = [vars_.sym("P", blk) for blk in _structure(system)]
+    mx_rows = _sparse_rows(Mx)
+    mz_rows = _sparse_rows(Mz)
+    base = _Affine(m)        # τ-independent part of Φ_0
+    alpha_part = _Affine(m)  # multiplied by 2α
+    cost = _Affine(m)        # multiplied by τ² (wirtinger) / τ (jensen)
+    penalty = _Affine(m)     # multiplied by -pen
+    Pmat = _Affine(n)        # P itself, for P ⪰ I
+    for start, pairs in P_parts:
+        for k, (a, b) in enumerate(pairs):
+            idx = start + k
+            ia, va = mx_rows[a]
+            ib, vb = mx_rows[b]
+            # He(J_ξ^T P M_ξ): basis e_a e_b^T + e_b e_a^T
+            if a == b:
+                _outer_sym(base, idx, [a], [1.0], ia, va)
+                alpha_part.add(idx, [a], [a], [1.0])
+                Pmat.add(idx, [a], [a], [1.0])
+            else:
+                _outer_sym(base, idx, [a], [1.0], ib, vb)
+                _outer_sym(base, idx, [b], [1.0], ia, va)
+                alpha_part.add(idx, [a, b], [b, a], [1.0, 1.0])
+                Pmat.add(idx, [a, b], [b, a], [1.0, 1.0])
+    # per-clock multiplier W_l (Jensen R_l): cost M_z,li^T W M_z,li, penalty J_z,li^T W J_z,li
+    for comps in system.clocks:
+        start, pairs = vars_.sym("W", comps)
+        for k, (c, d) in enumerate(pairs):
+            idx = start + k
+            ic, vc = mz_rows[c]
+            id_, vd = mz_rows[d]
+            scale = 0.5 if c == d else 1.0
+            _outer_sym(cost, idx, ic, vc, id_, vd, scale)
+            if c == d:
+                penalty.add(idx, [n + c], [n + c], [1.0])
+            else:
+                penalty.add(idx, [n + c, n + d], [n + d, n + c], [1.0, 1.0])
+    extra = {}
+    mu_index = None
+    if with_input:
+        mu_index = vars_.scalar("mu")
+        w_idx = np.arange(n + p, m)
+        penalty_mu = _Affine(m)
+        penalty_mu.add(mu_index, w_idx, w_idx, np.ones(q))
+        extra["mu"] = penalty_mu
+    looped = method == "looped"
+    if looped:
+        extra.update(_looped_terms(system, vars_, m, Mx, Mz, mx_rows, mz_rows))
+    nvar = vars_.size
+    x = cp.Variable(nvar)
+    T_base, T_alpha = base.matrix(nvar), alpha_part.matrix(nvar)
+    T_cost, T_pen = cost.matrix(nvar), penalty.matrix(nvar)
+    cost_coef = par["tau2"] if method != "jensen" else par["tau"]
+    Phi0 = (T_base @ x + par["two_alpha"] * (T_alpha @ x) + cost_coef * (T_cost @ x)
+            - par["pen"] * (T_pen @ x))
+    if with_input:
+        Phi0 = Phi0 - extra["mu"].matrix(nvar) @ x
+    cons = [cp.reshape(Pmat.matrix(nvar) @ x, (n, n), order="C") >> np.eye(n)]
+    for i, comps in enumerate(system.clocks):  # W_l ⪰ 0
+        Wm = _Affine(len(comps))
+        kind, start, pairs = vars_.blocks["W"][i]
+        local = {int(c): j for j, c in enumerate(comps)}
+        for k, (c, d) in enumerate(pairs):
+            if c == d:
+                Wm.add(start + k, [local[c]], [local[c]], [1.0])
+            else:
+                Wm.add(start + k, [local[c], local[d]], [local[d], local[c]], [1.0, 1.0])
+        if len(comps) == 1:
+            cons.append(Wm.matrix(nvar) @ x >= 0)
+        else:
+            cons.append(cp.reshape(Wm.matrix(nvar) @ x, (len(comps), len(comps)),
+                                   order="C") >> 0)
+    strict = _STRICT * np.eye(m)
+    if not looped:
+        cons.append(cp.reshape(Phi0, (m, m), order="C") << -strict)
+    else:
+        cons += _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict)
+    out = {"problem": cp.Problem(cp.Minimize(0), cons), "x": x, "vars": vars_, "par": par,
+           "m": m, "Mx": Mx, "Mz": Mz, "with_input": with_input, "method": method}
+    if with_input:
+        # stage 1 minimises mu (a boundary point); stage 2 is the feasibility problem with
+        # mu <= 1.2 mu*, whose interior-point solution has a verifiable margin
+        par["mu_bound"] = cp.Parameter(nonneg=True)
+        out["minimise"] = cp.Problem(cp.Minimize(x[mu_index]), cons)
+        out["problem"] = cp.Problem(cp.Minimize(0), cons + [x[mu_index] <= par["mu_bound"]])
+        out["mu_index"] = mu_index
+    return out
+
+
+def _looped_terms(system, vars_, m, Mx, Mz, mx_rows, mz_rows):
+    """Sparse pieces of the looped terms: constant part (-q_l), d-parts Φ_l, positivity."""
+    n = system.n
+    const = _Affine(m)
+    alpha_const = _Affine(m)
+    dparts = []
+    supports = system.supports or [np.arange(n)] * system.L
+    for li, comps in enumerate(system.clocks):
+        phi = _Affine(m)
+        start, pairs = vars_.general("N", supports[li], comps)
+        for k, (a, c) in enumerate(pairs):
+            idx = start + k
+            # -q: -He(J_ξ^T N J_z)  ;  Φ_l: He(M_ξ^T N J_z) + He(J_ξ^T N M_z) + 2α He(J_ξ^T N J_z)
+            _outer_sym(const, idx, [a], [-1.0], [n + c], [1.0])
+            ia, va = mx_rows[a]
+            _outer_sym(phi, idx, ia, va, [n + c], [1.0])
+            ic, vc = mz_rows[c]
+            _outer_sym(phi, idx, [a], [1.0], ic, vc)
+            _outer_sym(alpha_const, idx, [a], [1.0], [n + c], [1.0])
+        sstart, spairs = vars_.sym("S", comps)
+        for k, (c, d) in enumerate(spairs):
+            idx = sstart + k
+            # -q: -J_z^T S J_z ; Φ_l: He(J_z^T S M_z) + 2α J_z^T S J_z
+            if c == d:
+                const.add(idx, [n + c], [n + c], [-1.0])
+                alpha_const.add(idx, [n + c], [n + c], [1.0])
+            else:
+                const.add(idx, [n + c, n + d], [n + d, n + c], [-1.0, -1.0])
+                alpha_const.add(idx, [n + c, n + d], [n + d, n + c], [1.0, 1.0])
+            ic, vc = mz_rows[c]
+            id_, vd = mz_rows[d]
+            _outer_sym(phi, idx, [n + c], [1.0], id_, vd)
+            if c != d:
+                _outer_sym(phi, idx, [n + d], [1.0], ic, vc)
+        dparts.append(phi)
+    return {"const": const, "dalpha": alpha_const, "dparts": dparts}
+
+
+def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
+    import cvxpy as cp
+
+    n = system.n
+    const = extra["const"].matrix(nvar) @ x
+    # the 2α part of the d-coefficient: 2α (He(J_ξ^T N J_z) + J_z^T S J_z), per clock; it is
+    # included in each Φ_l below through "dalpha" restricted to the clock's variables
+    dalpha = extra["dalpha"].matrix(nvar)
+    phis = []
+    for li, phi in enumerate(extra["dparts"]):
+        T = phi.matrix(nvar)
+        mask = np.zeros(nvar)
+        for kind, start, pairs in (vars_.blocks["N"][li], vars_.blocks["S"][li]):
+            mask[start:start + len(pairs)] = 1.0
+        Da = dalpha @ sps.diags(mask)
+        phis.append(T @ x + par["two_alpha"] * (Da @ x))
+    cons = []
+    base = Phi0 + const
+    L = system.L
+    if L <= VERTEX_LIMIT:
+        for vertex in itertools.product((0.0, 1.0), repeat=L):
+            expr = base
+            for li, on in enumerate(vertex):
+                if on:
+                    expr = expr + par["tau"] * phis[li]
+            cons.append(cp.reshape(expr, (m, m), order="C") << -strict)
+    else:
+        raise ValueError(f"method 'looped' is implemented for at most {VERTEX_LIMIT} clocks "
+                         f"(the system has {L}); use 'wirtinger' for more")
+    # positivity: [[P, N], [N^T, S/τ]] ≻ 0 (so V >= ||ξ||²_P - ... >= 0 for d in [0, τ])
+    size = n + system.p
+    pos = _Affine(size)
+    for kind, start, pairs in vars_.blocks["P"]:
+        for k, (a, b) in enumerate(pairs):
+            if a == b:
+                pos.add(start + k, [a], [a], [1.0])
+            else:
+                pos.add(start + k, [a, b], [b, a], [1.0, 1.0])
+    for li, comps in enumerate(system.clocks):
+        kind, start, pairs = vars_.blocks["N"][li]
+        for k, (a, c) in enumerate(pairs):
+            pos.add(start + k, [a, n + c], [n + c, a], [1.0, 1.0])
+    Tpos = pos.matrix(nvar)
+    spos = _Affine(size)
+    for li, comps in enumerate(system.clocks):
+        kind, start, pairs = vars_.blocks["S"][li]
+        for k, (c, d) in enumerate(pairs):
+            if c == d:
+                spos.add(start + k, [n + c], [n + c], [1.0])
+            else:
+                spos.add(start + k, [n + c, n + d], [n + d, n + c], [1.0, 1.0])
+    cons.append(cp.reshape(Tpos @ x + par["inv_tau"] * (spos.matrix(nvar) @ x), (size, size),
+                           order="C") >> 1e-6 * np.eye(size))
+    return cons
+
+
+def _clock_problem(system, par, segments):
+    """The clock-dependent function 𝒫(d), piecewise linear on ``segments`` intervals."""
+    import cvxpy as cp
+
+    n, p = system.n, system.p
+    m = n + p
+    M = system.flow
+    J = system.reset(0)
+    Ps = [cp.Variable((m, m), symmetric=True) for _ in range(segments + 1)]
+    # nodes d_j = j τ / K: P_j at d_j; slope (P_{j+1} - P_j) K / τ -> multiply the flow LMI by
+    # τ/K (positive) to keep it affine in the parameters: -(P_{j+1} - P_j) + (τ/K)(He(P M)+2αP)
+    h = par["tau"]  # stands for τ/K (set in _set)
+    cons = []
+    lower = np.zeros((m, m))
+    lower[:n, :n] = np.eye(n)
+    for Pj in Ps:
+        cons.append(Pj >> lower)  # V >= ||ξ||²
+    strict = _STRICT * np.eye(m)
+    for j in range(segments):
+        for Pk in (Ps[j], Ps[j + 1]):
+            flow = Pk @ M + M.T @ Pk + par["two_alpha"] * Pk
+            X = -(Ps[j + 1] - Ps[j]) + h * flow
+            cons.append((X + X.T) / 2 << -h * strict)
+    jump_nodes = cp.Parameter(segments + 1, nonneg=True)  # 1 where the node is in [τ_m, τ_M]
+    for j in range(1, segments + 1):
+        # J P(d_j) J ⪯ P(0) required for d_j >= τ_m (the nodes below τ_m are exempt); the
+        # node τ_m itself is handled by choosing the grid so that τ_m is a node (see _set)
+        cons.append(jump_nodes[j] * (J @ Ps[j] @ J - Ps[0]) << 0)
+    return {"problem": cp.Problem(cp.Minimize(0), cons), "Ps": Ps, "par": par, "m": m,
+            "jump": jump_nodes, "segments": segments, "method": "clock", "with_input": False}
+
+
+def _set(built, tau_M, tau_m, alpha):
+    par = built["par"]
+    if built["method"] == "clock":
+        K = built["segments"]
+        par["tau"].value = tau_M / K
+        par["two_alpha"].value = 2 * alpha
+        # J P(h) J ⪯ P(0) for h in [τ_m, τ_M]: P is affine on each segment, so it suffices at
+        # the nodes from the one at or below τ_m up to τ_M
+        first = max(1, int(np.floor(tau_m / (tau_M / K) * (1 + 1e-12))))
+        mask = np.zeros(K + 1)
+        mask[first:] = 1.0
+        built["jump"].value = mask
+        return
+    par["tau"].value = tau_M
+    par["tau2"].value = tau_M**2
+    par["inv_tau"].value = 1.0 / tau_M
+    par["two_alpha"].value = 2 * alpha
+    gamma = 1.0 / tau_M if built["method"] == "jensen" else math.pi**2 / 4
+    par["pen"].value = gamma * math.exp(-2 * alpha * tau_M)
+
+
+def _solve(built):
+    import cvxpy as cp
+
+    start = time.perf_counter()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            built["problem"].solve(solver=cp.CLARABEL)
+        status = built["problem"].status
+    except cp.error.SolverError as exc:
+        status = f"solver_error: {str(exc).splitlines()[0]}"
+    return status, time.perf_counter() - start
+
+
+# ---------------------------------------------------------------------------- verification
+def _He(X):
+    return X + X.T
+
+
+def _margin_neg(X):
+    """Relative margin of X ≺ 0: -λ_max/||X|| (positive when negative definite)."""
+    X = (X + X.T) / 2
+    eig = np.linalg.eigvalsh(X)
+    scale = max(abs(eig[0]), abs(eig[-1]), 1e-300)
+    return -eig[-1] / scale
+
+
+def _verify(system, built, tau_M, tau_m, alpha):
+    """Assemble every LMI from the definitions in numpy and return (ok, margin, values)."""
+    method = built["method"]
+    n, p = system.n, system.p
+    if method == "clock":
+        Ps = [np.asarray(P.value) for P in built["Ps"]]
+        if any(P is None or not np.all(np.isfinite(P)) for P in Ps):
+            return False, None, {}
+        K = built["segments"]
+        h = tau_M / K
+        M = system.flow
+        J = system.reset(0)
+        margins = []
+        flow_margins, jump_margins = [], []
+        for j in range(K):
+            S = (Ps[j + 1] - Ps[j]) / h
+            for P in (Ps[j], Ps[j + 1]):
+                flow_margins.append(_margin_neg(-S + P @ M + M.T @ P + 2 * alpha * P))
+        first = max(1, int(np.floor(tau_m / h * (1 + 1e-12))))  # the node at or below τ_m
+        for j in range(first, K + 1):
+            X = J @ Ps[j] @ J - Ps[0]
+            eig = np.linalg.eigvalsh((X + X.T) / 2)
+            scale = max(np.abs(Ps[0]).max(), 1e-300)
+            jump_margins.append(-eig[-1] / scale)
+        # V >= c ||xi||^2: P_j - diag(c I, 0) ⪰ 0 at every node (affine in between), c = 1e-3
+        # (the solver imposed c = 1)
+        lower = np.zeros((n + p, n + p))
+        lower[:n, :n] = 1e-3 * np.eye(n)
+        pos_ok = all(np.linalg.eigvalsh((P + P.T) / 2 - lower)[0]
+                     >= -VERIFY_TOLERANCE * np.abs(P).max() for P in Ps)
+        margin = min(flow_margins)
+        ok = pos_ok and margin > VERIFY_TOLERANCE and (
+            not jump_margins or min(jump_margins) >= -VERIFY_TOLERANCE)
+        return bool(ok), float(margin), {"P_nodes": Ps}
+    x = built["x"].value
+    if x is None or not np.all(np.isfinite(x)):
+        return False, None, {}
+    vars_ = built["vars"]
+    P = sum(vars_.value(x, "P", (n, n), i) for i in range(len(vars_.blocks["P"])))
+    W = [vars_.value(x, "W", (p, p), li) for li in range(system.L)]
+    with_input = built["with_input"]
+    q = system.D.shape[1] if with_input else 0
+    m = n + p + q
+    Mx = np.hstack([system.A, system.G, system.D if with_input else np.zeros((n, 0))])
+    Mz = np.hstack([system.E, system.F, np.zeros((p, q))])
+    Jx = np.eye(m)[:n]
+    Jz = np.eye(m)[n:n + p]
+    Phi0 = _He(Jx.T @ P @ Mx) + 2 * alpha * Jx.T @ P @ Jx
+    gamma = 1.0 / tau_M if method == "jensen" else math.pi**2 / 4
+    cost = tau_M if method == "jensen" else tau_M**2
+    for li, comps in enumerate(system.clocks):
+        Wl = W[li]
+        if np.linalg.eigvalsh((Wl + Wl.T) / 2)[0] < -VERIFY_TOLERANCE * max(np.abs(Wl).max(),
+                                                                             1e-300):
+            return False, None, {}
+        Phi0 += cost * Mz.T @ Wl @ Mz - gamma * math.exp(-2 * alpha * tau_M) * Jz.T @ Wl @ Jz
+    values = {"P": P, "W": W}
+    mu = None
+    if with_input:
+        mu = vars_.value(x, "mu", ())
+        Jw = np.eye(m)[n + p:]
+        Phi0 -= mu * Jw.T @ Jw
+        values["mu"] = mu
+    margins = [_margin_neg(-P)]
+    pmin = np.linalg.eigvalsh((P + P.T) / 2)[0]
+    if pmin <= VERIFY_TOLERANCE * np.abs(P).max():
+        return False, None, values
+    if method != "looped":
+        margins.append(_margin_neg(Phi0))
+    else:
+        N = [vars_.value(x, "N", (n, p), li) for li in range(system.L)]
+        S = [vars_.value(x, "S", (p, p), li) for li in range(system.L)]
+        values.update(N=N, S=S)
+        const = sum(-_He(Jx.T @ N[li] @ Jz) - Jz.T @ S[li] @ Jz for li in range(system.L))
+        phis = [_He(Mx.T @ N[li] @ Jz) + _He(Jx.T @ N[li] @ Mz) + _He(Jz.T @ S[li] @ Mz)
+                + 2 * alpha * (_He(Jx.T @ N[li] @ Jz) + Jz.T @ S[li] @ Jz)
+                for li in range(system.L)]
+        for vertex in itertools.product((0.0, tau_M), repeat=system.L):
+            X = Phi0 + const + sum(d * ph for d, ph in zip(vertex, phis))
+            margins.append(_margin_neg(X))
+        pos = np.zeros((n + p, n + p))
+        pos[:n, :n] = P
+        for li in range(system.L):
+            pos[:n, n:] += N[li]
+            pos[n:, :n] += N[li].T
+            pos[n:, n:] += S[li] / tau_M
+        margins.append(_margin_neg(-pos))
+    margin = min(margins)
+    return bool(margin > VERIFY_TOLERANCE), float(margin), values
+
+
+# ------------------------------------------------------------------------------ public API
+_CACHE = {}
+
+
+def _built(system, method, with_input, segments):
+    key = (id(system), method, with_input, segments)
+    if key not in _CACHE:
+        _CACHE.clear() if len(_CACHE) > 16 else None
+        _CACHE[key] = (system, _problem(system, method, with_input, segments))
+    return _CACHE[key][1]
+
+
+def certify(system, tau_M, tau_m=0.0, method="wirtinger", alpha=0.0, segments=32,
+            with_input=False):
+    """Certify exponential stability (rate ``alpha``) of ``system`` for intervals up to ``tau_M``.
+
+    Parameters
+    ----------
+    system : SampledDataSystem
+    tau_M : float
+        Largest sampling interval of every clock.
+    tau_m : float, optional
+        Smallest interval (used by ``"clock"``; the LKF methods hold for any ``tau_m >= 0``).
+    method : {"jensen", "wirtinger", "looped", "clock"}
+    alpha : float, optional
+        Decay rate to certify (``V̇ + 2αV <= 0``).
+    segments : int, optional
+        Grid of the ``"clock"`` method.
+    with_input : bool, optional
+        Also bound the effect of the input ``w`` (dissipation ``V̇ + 2αV <= μ ||w||²``,
+        minimising μ); needs ``alpha > 0`` for an ultimate bound.
+
+    Returns
+    -------
+    Certificate
+        ``certified`` is True only after the independent verification passed.
+    """
+    _validate(system, tau_M, tau_m, method, alpha)
+    if with_input and method in ("looped", "clock"):
+        raise ValueError("the input certificate is implemented for the jensen and wirtinger "
+                         "methods")
+    built = _built(system, method, with_input, segments)
+    _set(built, tau_M, tau_m, alpha)
+    seconds = 0.0
+    if with_input:
+        status, seconds = _solve({"problem": built["minimise"]})
+        mu_star = built["x"].value[built["mu_index"]] if built["x"].value is not None else None
+        if status != "optimal" or mu_star is None or not np.isfinite(mu_star):
+            return Certificate(False, method, tau_M, tau_m, alpha, None,
+                               f"not certified: solver status {status!r}", seconds)
+        built["par"]["mu_bound"].value = max(1.2 * float(mu_star), 1e-12)
+    status, more = _solve(built)
+    seconds += more
+    if status != "optimal":
+        return Certificate(False, method, tau_M, tau_m, alpha, None,
+                           f"not certified: solver status {status!r}", seconds)
+    ok, margin, values = _verify(system, built, tau_M, tau_m, alpha)
+    if not ok:
+        return Certificate(False, method, tau_M, tau_m, alpha, margin,
+                           "not certified: the solution failed the independent verification",
+                           seconds, values)
+    return Certificate(True, method, tau_M, tau_m, alpha, margin, "certified", seconds, values,
+                       values.get("mu"))
+
+
+def max_tau_M(system, tau_m=0.0, method="wirtinger", alpha=0.0, hi=None, rel_tol=1e-3,
+              segments=32, max_steps=40):
+    """The largest certified ``τ_M`` (bisection; every reported value was itself verified).
+
+    Returns
+    -------
+    tau : float or None
+        None when nothing above ``tau_m`` could be certified.
+    certificate : Certificate or None
+    """
+    # start from a small interval (relative to the fastest dynamics), grow if needed
+    scale = 1.0 / max(np.linalg.norm(system.flow, 2), 1e-12)
+    lo = max(tau_m * 1.001, 0.01 * scale)
+    for _ in range(4):
+        cert = certify(system, lo, tau_m, method, alpha, segments)
+        if cert.certified:
+            break
+        lo *= 10
+    else:
+        return None, None
+    lo_cert = cert
+    hi = hi or 2 * lo
+    steps = 0
+    while steps < max_steps:  # grow until infeasible
+        cert = certify(system, hi, tau_m, method, alpha, segments)
+        steps += 1
+        if not cert.certified:
+            break
+        lo, lo_cert, hi = hi, cert, hi * 2
+        if hi > 1e6:
+            return lo, lo_cert
+    while hi - lo > rel_tol * lo and steps < max_steps:
+        mid = (lo + hi) / 2
+        cert = certify(system, mid, tau_m, method, alpha, segments)
+        steps += 1
+        if cert.certified:
+            lo, lo_cert = mid, cert
+        else:
+            hi = mid
+    return lo, lo_cert
+
+
+def decay_rate(system, tau_M, tau_m=0.0, method="wirtinger", rel_tol=2e-2, segments=32,
+               max_steps=30):
+    """The largest certified decay rate α at ``tau_M`` (bisection); ``(0.0, cert)`` if only
+    stability (α = 0) is certified, ``(None, cert)`` if not even that."""
+    cert0 = certify(system, tau_M, tau_m, method, 0.0, segments)
+    if not cert0.certified:
+        return None, cert0
+    lo, lo_cert = 0.0, cert0
+    hi = 1.0
+    steps = 0
+    while steps < max_steps:
+        cert = certify(system, tau_M, tau_m, method, hi, segments)
+        steps += 1
+        if not cert.certified:
+            break
+        lo, lo_cert, hi = hi, cert, hi * 4
+    while hi - lo > rel_tol * max(lo, 1e-9) and steps < max_steps:
+        mid = (lo + hi) / 2 if lo > 0 else hi / 4
+        cert = certify(system, tau_M, tau_m, method, mid, segments)
+        steps += 1
+        if cert.certified:
+            lo, lo_cert = mid, cert
+        else:
+            hi = mid
+        if lo == 0 and hi < 1e-8:
+            break
+    return lo, lo_cert
+
+
+def ultimate_bound(system, tau_M, delta0, tau_m=0.0, method="wirtinger", alphas=None):
+    """A certified bound on ``limsup Σ_i ||ξ_{g_i}(t)||`` for ``||w(t)|| <= δ0``.
+
+    With ``V̇ + 2αV <= μ ||w||²`` and the normalisation ``P ⪰ S^T S`` (S stacks the output
+    groups), ``V(t) <= e^{-2αt} V(0) + μ δ0²/(2α)`` so ultimately ``||S ξ||² <= μ δ0²/(2α)`` and
+    ``Σ_i ||ξ_{g_i}|| <= sqrt(#groups) sqrt(μ/(2α)) δ0``.  α is searched on a log grid.
+
+    Returns
+    -------
+    bound : float or None
+    certificate : Certificate or None
+    """
+    if not (np.isfinite(delta0) and delta0 >= 0):
+        raise InputError(f"delta0 must be finite and >= 0, got {delta0!r}")
+    groups = system.output_groups or [np.arange(system.n)]
+    rate, cert = decay_rate(system, tau_M, tau_m, method, rel_tol=0.1)
+    if not rate:
+        return None, cert
+    best = (None, None)
+    for a in (alphas if alphas is not None else rate * np.array([0.1, 0.3, 0.5, 0.7, 0.9])):
+        c = certify(system, tau_M, tau_m, method, float(a), with_input=True)
+        if not c.certified or c.mu is None:
+            continue
+        P = c.values["P"]
+        S = np.zeros((sum(len(g) for g in groups), system.n))
+        row = 0
+        for g in groups:
+            for idx in g:
+                S[row, idx] = 1.0
+                row += 1
+        # ||S ξ||² <= λ_max(S P^{-1} S^T) ξ^T P ξ
+        kappa = float(np.linalg.eigvalsh(S @ np.linalg.solve(P, S.T))[-1])
+        bound = math.sqrt(len(groups)) * math.sqrt(kappa * max(c.mu, 0.0) / (2 * a)) * delta0
+        if best[0] is None or bound < best[0]:
+            best = (bound, c)
+    return best

@@ -106,8 +106,8 @@ def test_dimension_m_lifts_the_certificate():
     Mz = np.hstack([s2.E, s2.F])
     Jx, Jz = np.eye(n2 + p2)[:n2], np.eye(n2 + p2)[n2:]
     Phi = Jx.T @ P2 @ Mx + Mx.T @ P2 @ Jx
-    for l, comps in enumerate(s2.clocks):
-        W2 = np.kron(W1[l], np.eye(2))
+    for k, comps in enumerate(s2.clocks):
+        W2 = np.kron(W1[k], np.eye(2))
         Phi += 0.1**2 * Mz.T @ W2 @ Mz - (np.pi**2 / 4) * Jz.T @ W2 @ Jz
     e1 = np.linalg.eigvalsh(_phi(s1, P1, W1, 0.1))
     e2 = np.linalg.eigvalsh((Phi + Phi.T) / 2)
@@ -120,8 +120,8 @@ def _phi(s, P, W, tau):
     Mz = np.hstack([s.E, s.F])
     Jx, Jz = np.eye(s.n + s.p)[:s.n], np.eye(s.n + s.p)[s.n:]
     Phi = Jx.T @ P @ Mx + Mx.T @ P @ Jx
-    for l in range(s.L):
-        Phi += tau**2 * Mz.T @ W[l] @ Mz - (np.pi**2 / 4) * Jz.T @ W[l] @ Jz
+    for k in range(s.L):
+        Phi += tau**2 * Mz.T @ W[k] @ Mz - (np.pi**2 / 4) * Jz.T @ W[k] @ Jz
     return (Phi + Phi.T) / 2
 
 

@@ -15,6 +15,7 @@ when no neighbour improves, each candidate scored by its certified decay rate (b
 10 %), within a budget of candidates; the winner is certified again at its rate.
 """
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
@@ -23,7 +24,11 @@ from .certify import certify, decay_rate, max_tau_M, ultimate_bound
 from .exceptions import InputError
 from .sampled import consensus_components, consensus_loop
 
-__all__ = ["NetworkCertificate", "certify_network", "TuneResult", "tune"]
+__all__ = ["NetworkCertificate", "certify_network", "TuneResult", "tune", "FULL_LIMIT"]
+
+#: Blocks with at most this many states are retried with an unstructured Lyapunov matrix when
+#: the per-follower structure fails (it cannot represent some cyclic couplings).
+FULL_LIMIT = 80
 
 
 @dataclass
@@ -98,14 +103,24 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
     start = time.perf_counter()
     system, comps, decomposed = _pieces(network, theta, lam, cbar, structure, decompose)
     results = []
+    chosen = []
     for comp in comps:
         if method == "looped" and comp.L > 3:
             raise InputError(f"method 'looped' handles at most 3 clocks per block; a block of "
                              f"{comp.name} has {comp.L} (use 'wirtinger')")
         cert = certify(comp, tau_M, tau_m, method)
+        structure_used = "agent" if comp.blocks is not None else "full"
+        if not cert.certified and comp.blocks is not None and comp.n <= FULL_LIMIT:
+            full = dataclasses.replace(comp, blocks=None, supports=None)
+            retry = certify(full, tau_M, tau_m, method)
+            if retry.certified:
+                comp, cert, structure_used = full, retry, "full"
+        chosen.append(comp)
         results.append({"name": comp.name, "states": comp.n, "clocks": comp.L,
-                        "certified": cert.certified, "margin": cert.margin,
-                        "status": cert.status, "solve_seconds": cert.solve_seconds})
+                        "structure": structure_used, "certified": cert.certified,
+                        "margin": cert.margin, "status": cert.status,
+                        "solve_seconds": cert.solve_seconds})
+    comps = chosen
     certified = all(r["certified"] for r in results)
     margins = [r["margin"] for r in results if r["margin"] is not None]
     out = NetworkCertificate(certified, method, {"theta": theta, "lambda": lam, "cbar": cbar},

@@ -9,30 +9,19 @@ the failing checks point to.  Exit status 0 when every check is verified or its 
 explained by a registered erratum; 1 otherwise; 2 for bad arguments.
 """
 
-import argparse
 import json
 import math
 import os
 import sys
 
+from synth.cliutil import Parser, positive_int
 from synth.exceptions import EXIT_INPUT
 
 __all__ = ["get_parser", "main", "summarize"]
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
-
-
-def _count(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1: {text!r}")
-    return value
+_Parser = Parser
+_count = positive_int
 
 
 def get_parser():

@@ -12,14 +12,19 @@ Exit status: 0 on success, 2 for bad input (one line on stderr), 3 when the runs
 do not all pass or a run diverges, 1 for an unexpected internal error.
 """
 
-import argparse
 import json
-import math
-import os
 import sys
 from pathlib import Path
 
-from synth.exceptions import EXIT_INPUT, InputError, SynthError
+from synth.cliutil import (
+    Parser,
+    finite_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+    run_main,
+)
+from synth.exceptions import InputError
 
 __all__ = ["get_parser", "main"]
 
@@ -27,46 +32,11 @@ __all__ = ["get_parser", "main"]
 EXIT_FAILED = 3
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
-
-
-def _finite(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
-    return value
-
-
-def _positive(text):
-    value = _finite(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0: {text!r}")
-    return value
-
-
-def _count(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1: {text!r}")
-    return value
-
-
-def _seed(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0: {text!r}")
-    return value
+_Parser = Parser
+_finite = finite_float
+_positive = positive_float
+_count = positive_int
+_seed = nonnegative_int
 
 
 def get_parser():
@@ -280,26 +250,8 @@ def _cmd_examples(args, out):
 
 def main(argv=None):
     """Run ``sim-validate`` and return the exit status."""
-    parser = get_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.handler(args, sys.stdout)
-    except SynthError as exc:
-        print(f"sim-validate {args.command}: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    except BrokenPipeError:
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 0
-    except KeyboardInterrupt:
-        print("sim-validate: interrupted", file=sys.stderr)
-        return 130
-    except Exception as exc:
-        if os.environ.get("SYNTH_DEBUG"):
-            raise
-        print(f"sim-validate {args.command}: internal error: {type(exc).__name__}: {exc} "
-              "(set SYNTH_DEBUG=1 for a traceback)", file=sys.stderr)
-        return 1
+    args = get_parser().parse_args(argv)
+    return run_main("sim-validate", args.handler, args)
 
 
 if __name__ == "__main__":  # pragma: no cover

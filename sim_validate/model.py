@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from synth.exceptions import InputError
+from synth.sampled import link_weights
 
 __all__ = ["Gains", "LoopModel", "links_and_weights"]
 
@@ -53,24 +54,15 @@ class Gains:
 
 
 def links_and_weights(network):
-    """The links of ``network`` with their weights ``w_l`` (see the module notes).
+    """The links of ``network`` with their weights ``w_l`` (see the module notes); the same
+    table as :func:`synth.sampled.link_weights`, which the certificates use.
 
     Returns
     -------
     dict
         ``{(i, j): w}`` with 1-based followers and the leader 0.
     """
-    weights = {}
-    degree = np.zeros(network.N)
-    for j, i, a in network.edges:
-        weights[(i, j)] = -a
-        degree[i - 1] += a
-    for i in range(1, network.N + 1):
-        b = float(network.pinning[i - 1])
-        if b > 0:
-            weights[(i, 0)] = -b
-        weights[(i, i)] = degree[i - 1] + b
-    return weights
+    return link_weights(network)
 
 
 class LoopModel:

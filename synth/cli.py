@@ -11,50 +11,20 @@ Exit status: 0 on success, 2 for bad input (one line on stderr naming the culpri
 verified certificate can be produced, 1 for an unexpected internal error.
 """
 
-import argparse
 import json
-import math
-import os
 import sys
 
 from . import __version__
-from .exceptions import EXIT_INPUT, InputError, SynthError
+from .cliutil import Parser, finite_float, positive_float, positive_int, run_main
+from .exceptions import InputError
 
 __all__ = ["get_parser", "main"]
 
 
-class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are a single line (no usage dump)."""
-
-    def error(self, message):
-        self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
-
-
-def _finite_float(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(value):
-        raise argparse.ArgumentTypeError(f"not a finite number: {text!r}")
-    return value
-
-
-def _positive_float(text):
-    value = _finite_float(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be > 0: {text!r}")
-    return value
-
-
-def _positive_int(text):
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1: {text!r}")
-    return value
+_Parser = Parser
+_finite_float = finite_float
+_positive_float = positive_float
+_positive_int = positive_int
 
 
 def get_parser():
@@ -315,26 +285,8 @@ def _cmd_examples(args, out):
 
 def main(argv=None):
     """Run ``synth`` with ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
-    parser = get_parser()
-    args = parser.parse_args(argv)
-    try:
-        return args.handler(args, sys.stdout)
-    except SynthError as exc:
-        print(f"synth {args.command}: error: {exc}", file=sys.stderr)
-        return exc.exit_code
-    except BrokenPipeError:  # e.g. piped into head
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return 0
-    except KeyboardInterrupt:
-        print("synth: interrupted", file=sys.stderr)
-        return 130
-    except Exception as exc:  # an unexpected bug: one line unless SYNTH_DEBUG is set
-        if os.environ.get("SYNTH_DEBUG"):
-            raise
-        print(f"synth {args.command}: internal error: {type(exc).__name__}: {exc} "
-              "(set SYNTH_DEBUG=1 for a traceback)", file=sys.stderr)
-        return 1
+    args = get_parser().parse_args(argv)
+    return run_main("synth", args.handler, args)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -37,7 +37,7 @@ import numpy as np
 
 from .exceptions import InputError
 
-__all__ = ["SampledDataSystem", "zoh_loop", "consensus_loop", "lift", "subsystem",
+__all__ = ["SampledDataSystem", "zoh_loop", "consensus_loop", "lift", "subsystem", "link_weights",
            "cascade_components", "consensus_components"]
 
 
@@ -162,7 +162,7 @@ def consensus_loop(network, theta, lam, cbar, structure="agent"):
     for name, value in (("theta", theta), ("lambda", lam), ("cbar", cbar)):
         if not np.isfinite(value) or value <= 0:
             raise InputError(f"{name} must be finite and > 0, got {value!r}")
-    weights = _link_weights(network)
+    weights = link_weights(network)
     links = sorted(weights)
     N, L = network.N, len(links)
     A = np.array([[0.0, 1.0], [0.0, 0.0]])
@@ -218,7 +218,13 @@ def consensus_loop(network, theta, lam, cbar, structure="agent"):
                                   f"cbar={cbar:g})")
 
 
-def _link_weights(network):
+def link_weights(network):
+    """The observer links of ``network`` with their weights in the control law.
+
+    Returns ``{(i, j): w}`` (1-based followers, leader 0): ``w_(i,i) = Σ_j a_ij + b_i``,
+    ``w_(i,j) = -a_ij``, ``w_(i,0) = -b_i``, so that
+    ``Σ_k H_ik x_k - b_i x_0 = Σ_l w_l x_(sender of l)`` for follower ``i``'s links.
+    """
     weights = {}
     degree = np.zeros(network.N)
     for j, i, a in network.edges:
@@ -335,7 +341,7 @@ def consensus_components(network, system):
         G.add_edge(j - 1, i - 1)
     cond = nx.condensation(G)
     order = [sorted(cond.nodes[c]["members"]) for c in nx.topological_sort(cond)]
-    links = sorted(_link_weights(network))
+    links = sorted(link_weights(network))
     agent_states = [np.r_[np.arange(2 * i, 2 * i + 2),
                           np.concatenate([np.arange(2 * N + 2 * k, 2 * N + 2 * k + 2)
                                           for k, (a, _) in enumerate(links) if a == i + 1])]

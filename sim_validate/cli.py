@@ -9,7 +9,11 @@
     List the embedded scenarios, or print one.
 
 Exit status: 0 on success, 2 for bad input (one line on stderr), 3 when the runs of ``validate``
-do not all pass or a run diverges, 1 for an unexpected internal error.
+do not all pass or a run diverges, 1 for an unexpected internal error.  For a scenario with a
+``collision`` section and the repulsion (3.15) on, ``run`` also exits with 3 when the agents come
+within ``2r`` (the achieved minimum distance, or its certified lower bound, is ``<= 2r``); without
+repulsion the distances are reported only.  A run forced past Assumption 40 exits 0 but is flagged
+(``"assumption_40": {"holds": false, ...}`` and a warning line).
 """
 
 import json
@@ -117,6 +121,16 @@ def _cmd_run(args, out):
                "delta0": sc.delta0, "formation": sc.formation.describe(),
                **result.summary()}
     summary["bound_2_23"] = _bound_check(sc, result)
+    collision = result.extra.get("collision")
+    if collision is not None:
+        summary.update({key: result.extra[key] for key in
+                        ("min_distance", "min_distance_pair", "min_distance_time",
+                         "min_distance_lower_bound")})
+        a40 = collision["assumption_40"] or {}
+        summary["assumption_40"] = {"holds": a40.get("holds"), "pair": a40.get("pair"),
+                                    "distance": a40.get("distance"),
+                                    "message": a40.get("message")}
+        summary["collision"] = collision
     out_dir = Path(args.out) if args.out else Path("sim-out") / sc.name
     written = []
     try:
@@ -137,7 +151,44 @@ def _cmd_run(args, out):
         out.write(json.dumps(summary, indent=2) + "\n")
     else:
         out.write(_format_summary(summary))
-    return EXIT_FAILED if result.diverged else 0
+    return EXIT_FAILED if result.diverged or _collided(collision) else 0
+
+
+def _collided(collision):
+    """With repulsion on: the achieved minimum or its certified bound is within 2r."""
+    if collision is None or not collision["repulsion"] or collision["min_distance"] is None:
+        return False
+    bound = collision["min_distance_lower_bound"]
+    return bool(collision["collided"] or (bound is not None
+                                          and bound <= collision["contact_distance"]))
+
+
+def _collision_lines(s):
+    c = s.get("collision")
+    if c is None:
+        return []
+    from synth.collision import pair_name
+
+    law = "repulsion (3.15) on" if c["repulsion"] else "no repulsion ((3.7) alone)"
+    if s["min_distance"] is None:
+        lines = [f"  collision: R = {_fmt(c['R'])} m, r = {_fmt(c['r'])} m, {law}; no distances"]
+    else:
+        bound = s["min_distance_lower_bound"]
+        if bound is None:
+            verdict = "not certified"
+        elif bound > c["contact_distance"]:
+            verdict = f"certified >= {bound:.6g} m > 2r: collision-free"
+        else:
+            verdict = f"certified >= {bound:.6g} m, not above 2r"
+        lines = [f"  collision: R = {_fmt(c['R'])} m, r = {_fmt(c['r'])} m, {law}; minimum "
+                 f"distance {s['min_distance']:.6g} m ({pair_name(*s['min_distance_pair'])}) at "
+                 f"t = {s['min_distance_time']:.6g} s, {verdict}"
+                 + (" — COLLISION (within 2r)" if c["collided"] else "")]
+    lines.append(f"  {c['theorem_42_line']}")
+    a40 = s.get("assumption_40") or {}
+    if a40.get("holds") is False:
+        lines.append(f"  WARNING: run forced past a violated assumption: {a40['message']}")
+    return lines
 
 
 def _fmt(x):
@@ -172,6 +223,7 @@ def _format_summary(s):
                      + ("(certified gains)" if b["applies"] else f"({b['reason']})"))
     else:
         lines.append(f"  bound (2.23): not evaluated ({b.get('reason')})")
+    lines += _collision_lines(s)
     lines.append(f"  simulated in {s['seconds']:.3f} s; wrote {len(s.get('written', []))} files")
     for path in s.get("written", []):
         lines.append(f"    {path}")

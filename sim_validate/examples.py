@@ -5,6 +5,7 @@ Each is a scenario file in ``sim_validate/data/scenarios`` (the format of
 ``sim-validate examples``.  Initial conditions, which the thesis draws at random, are seeded.
 """
 
+import re
 from importlib import resources
 
 from synth.graph import parse_text
@@ -20,12 +21,13 @@ def _folder():
 
 
 def scenario_names():
-    """Names of the embedded scenarios, sorted by figure number."""
+    """Names of the embedded scenarios, in natural order (figure 2.8 before 2.10, then by
+    variant: ``thesis-fig-3.20-square-static`` before ``...-square-static-no-repulsion``)."""
     names = [p.name[:-5] for p in _folder().iterdir() if p.name.endswith(".yaml")]
 
     def key(name):
-        parts = name.rsplit("-", 1)[-1].split(".")
-        return tuple(int(x) if x.isdigit() else 0 for x in parts)
+        return [(0, int(chunk), "") if chunk.isdigit() else (1, 0, chunk)
+                for chunk in re.split(r"(\d+)", name) if chunk]
 
     return sorted(names, key=key)
 

@@ -38,6 +38,13 @@ Keys
 ``switching``
     ``{times: [...], modes: [...]}`` (modes index ``graphs``, 0-based) or
     ``{dwell: τ_d, average_dwell: τ_a, chatter: N0, seed: s}`` to generate one.
+``collision``
+    ``{R: 2, r: 0.25, repulsion: true, force: false}``: the collision-avoidance law (3.15)
+    with the detection radius R (Assumption 38) and the safety radius r of (3.11)
+    (``R > 2r > 0``).  ``repulsion: false`` simulates (3.7) alone and only reports the
+    distances.  Assumption 40 (initial distances and desired-formation distances above R,
+    checked by :func:`synth.collision.check_assumption_40`) must hold unless ``force: true``,
+    which runs anyway and flags the run (``scenario.collision.assumption_40``).
 ``duration``, ``output_dt``, ``dimension`` (m; default: the length of ``r0``, else 1).
 """
 
@@ -50,6 +57,7 @@ from synth.examples import resolve_graphs
 from synth.exceptions import InputError
 from synth.graph import parse_text
 
+from .collision import CollisionSettings, assumption_40_of
 from .exceptions import ScenarioError
 from .model import Gains, LoopModel
 from .signals import Formation, LeaderInput
@@ -57,7 +65,8 @@ from .signals import Formation, LeaderInput
 __all__ = ["Scenario", "load_scenario", "parse_scenario", "random_initial_state"]
 
 _TOP_KEYS = {"name", "description", "graph", "graphs", "gains", "sampling", "leader", "initial",
-             "formation", "switching", "duration", "output_dt", "dimension", "thesis"}
+             "formation", "switching", "duration", "output_dt", "dimension", "thesis",
+             "collision"}
 
 
 @dataclass
@@ -83,6 +92,9 @@ class Scenario:
     formation : Formation
     switching : SwitchingSignal or None
     duration, output_dt : float
+    collision : CollisionSettings or None
+        The collision-avoidance law (3.15) and its radii (None: no collision section); its
+        ``assumption_40`` is (re)computed here, and a violation raises unless ``force``.
     """
 
     networks: list
@@ -106,6 +118,7 @@ class Scenario:
     name: str = "scenario"
     description: str = ""
     thesis: dict = field(default_factory=dict)
+    collision: CollisionSettings = None
 
     def __post_init__(self):
         self.leader_r0 = np.atleast_1d(np.asarray(self.leader_r0, dtype=float))
@@ -139,6 +152,11 @@ class Scenario:
         self.formation.check_consistency(N, m, self.duration)
         if self.formation.active:
             self.formation.offsets(0.0, N, m)  # shape checks
+        if self.collision is not None:
+            if not isinstance(self.collision, CollisionSettings):
+                raise ScenarioError(f"collision must be a CollisionSettings, got "
+                                    f"{type(self.collision).__name__}")
+            self.collision = replace(self.collision, assumption_40=assumption_40_of(self))
 
     @property
     def N(self):
@@ -321,11 +339,12 @@ def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
     thesis = data.get("thesis") or {}
     if not isinstance(thesis, dict):
         raise ScenarioError(f"{where}'thesis' must be a mapping")
+    collision = _collision(data.get("collision"), where)
     try:
         return Scenario(networks, gains, tau_m, tau_M, duration, output_dt, r0, v0, leader_input,
                         r_init, v_init, rhat, vhat, seed, schedule, packet_loss, formation,
                         switching, str(data.get("name", name or "scenario")),
-                        str(data.get("description", "")), thesis)
+                        str(data.get("description", "")), thesis, collision)
     except ScenarioError as exc:
         raise ScenarioError(f"{where}{exc}") from None
 
@@ -433,3 +452,32 @@ def _formation(spec, N, m, where):
                                   _num(spec.get("rate", 0.1), "formation.rate", where), phases)
     raise ScenarioError(f"{where}formation: unknown kind {kind!r} (valid: circular, constant, "
                         "none)")
+
+
+def _collision(spec, where):
+    """The ``collision`` section as :class:`~sim_validate.collision.CollisionSettings`."""
+    if spec is None:
+        return None
+    if not isinstance(spec, dict):
+        raise ScenarioError(f"{where}'collision' must be a mapping")
+    allowed = {"R", "r", "repulsion", "force"}
+    unknown = sorted(set(spec) - allowed, key=str)
+    if unknown:
+        raise ScenarioError(f"{where}collision: unknown key{'s' if len(unknown) > 1 else ''} "
+                            f"{', '.join(map(repr, unknown))} "
+                            f"(allowed: {', '.join(sorted(allowed))})")
+    for key in ("R", "r"):
+        if key not in spec:
+            raise ScenarioError(f"{where}collision: missing '{key}'")
+    R = _num(spec["R"], "collision.R", where)
+    r = _num(spec["r"], "collision.r", where)
+    flags = {}
+    for key, default in (("repulsion", True), ("force", False)):
+        value = spec.get(key, default)
+        if not isinstance(value, bool):
+            raise ScenarioError(f"{where}collision.{key} must be true or false, got {value!r}")
+        flags[key] = value
+    try:
+        return CollisionSettings(R, r, **flags)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{where}collision: {exc}") from None

@@ -3,7 +3,10 @@
 :func:`simulate` is the entry point.  The semantics are those of :mod:`sim_validate.model`;
 ``method="exact"`` uses :mod:`sim_validate.exact` (the default, valid whenever the loop is
 linear), ``method="ode"`` the restarted ``solve_ivp`` integrator of
-:mod:`sim_validate.reference`, which also accepts a nonlinear extra acceleration.
+:mod:`sim_validate.reference`, which also accepts a nonlinear extra acceleration.  A scenario
+with a ``collision`` section and the repulsion on (the nonlinear law (3.15)) is simulated by
+:func:`sim_validate.collision.simulate_repulsive` (exact where linear, DOP853 where a pair may
+be within R).
 """
 
 import time
@@ -137,6 +140,14 @@ def simulate(scenario, method="exact", extra_acceleration=None, times=None):
 
     Divergence (non-finite states or states beyond ``1e10`` times the scale of the problem)
     stops the run; the result then reports ``diverged_at`` and holds the trajectory up to it.
+
+    A scenario with a ``collision`` section and ``repulsion: true`` is the nonlinear loop
+    (3.15): ``method="exact"`` then runs :func:`sim_validate.collision.simulate_repulsive`
+    (exact where no pair can be within R, DOP853 elsewhere; ``result.method`` is
+    ``"exact+dop853"``) and ``method="ode"`` the reference integrator with the repulsion.
+    Every scenario with a ``collision`` section gets the inter-agent distance report
+    (``min_distance``, ``min_distance_pair``, ``min_distance_time``,
+    ``min_distance_lower_bound``, and ``extra["collision"]``) in ``result.extra``.
     """
     if method not in ("exact", "ode"):
         raise ValueError(f"unknown method {method!r} (valid: exact, ode)")
@@ -159,12 +170,30 @@ def simulate(scenario, method="exact", extra_acceleration=None, times=None):
         if t_out.ndim != 1 or t_out.size == 0 or np.any(np.diff(t_out) < 0) or \
                 t_out[0] < 0 or t_out[-1] > sc.duration:
             raise ValueError("times must be a sorted, non-empty array within [0, duration]")
+    collision = getattr(sc, "collision", None)
+    repulsive = collision is not None and collision.repulsion
     if method == "ode":
         from .reference import simulate_reference
 
-        result = simulate_reference(sc, model, schedule, t_out, extra_acceleration)
+        extra = extra_acceleration
+        if repulsive:  # (3.15): the repulsion (3.14) on top of any user extra
+            from .collision import make_repulsion
+
+            extra = _combined(make_repulsion(collision.R, collision.r), extra_acceleration)
+        result = simulate_reference(sc, model, schedule, t_out, extra)
+    elif repulsive:
+        from .collision import simulate_repulsive
+
+        result = simulate_repulsive(sc, model, schedule, t_out)
     else:
         result = _simulate_exact(sc, model, times, links, t_out)
+    if collision is not None and "collision" not in result.extra:
+        from .collision import collision_report_exact, collision_report_samples
+
+        if method == "ode":
+            collision_report_samples(result, sc)
+        else:
+            collision_report_exact(result, sc, model, schedule)
     result.schedule = schedule
     result.packet_loss_violations = violations
     result.scenario = sc
@@ -172,6 +201,13 @@ def simulate(scenario, method="exact", extra_acceleration=None, times=None):
     result.switching = sc.switching
     result.seconds = time.perf_counter() - start_clock
     return result
+
+
+def _combined(first, second):
+    """``extra(t, r, v)`` adding two extra accelerations (``second`` may be None)."""
+    if second is None:
+        return first
+    return lambda t, r, v: np.asarray(first(t, r, v)) + np.asarray(second(t, r, v))
 
 
 def problem_scale(sc):

@@ -14,10 +14,17 @@ do not all pass or a run diverges, 1 for an unexpected internal error.  For a sc
 within ``2r`` (the achieved minimum distance, or its certified lower bound, is ``<= 2r``); without
 repulsion the distances are reported only.  A run forced past Assumption 40 exits 0 but is flagged
 (``"assumption_40": {"holds": false, ...}`` and a warning line).
+
+The unicycle scenarios of Chapter 4 (``thesis-sec-4.*``, :mod:`sim_validate.robot_scenarios`)
+run through the same ``run`` command (nonlinear, RK4; ``--method`` does not apply).  With
+repulsion, ``run`` also simulates the scenario without repulsion and with the other repulsion
+mode on the same schedule and reports the path deviation of each (``--no-compare`` skips
+them), and exits with 3 unless the lower bound of the distance between samples is above ``2r``.
 """
 
 import json
 import sys
+import time
 from pathlib import Path
 
 from synth.cliutil import (
@@ -57,8 +64,14 @@ def get_parser():
     run.add_argument("--json", action="store_true", help="print the summary as JSON")
     run.add_argument("--trajectory", metavar="FILE.csv",
                      help="write t,agent,r1..rm,v1..vm at the output instants")
-    run.add_argument("--method", choices=("exact", "ode"), default="exact",
-                     help="exact propagation (default) or the solve_ivp reference")
+    run.add_argument("--method", choices=("exact", "ode"), default=None,
+                     help="exact propagation (default) or the solve_ivp reference (not for "
+                     "the robot scenarios of Chapter 4, which are nonlinear)")
+    run.add_argument("--duration", type=_positive, metavar="S",
+                     help="override the simulated time (s)")
+    run.add_argument("--no-compare", action="store_true",
+                     help="robot scenarios with repulsion: skip the runs without repulsion "
+                     "and with the other repulsion mode (path-deviation comparison)")
     run.set_defaults(handler=_cmd_run)
 
     val = sub.add_parser("validate", help="many seeded runs of one configuration")
@@ -110,11 +123,18 @@ def _bound_check(sc, result):
 
 
 def _cmd_run(args, out):
-    from .examples import resolve_scenario
+    from .examples import resolve_scenario, scenario_names
+    from .robot_scenarios import robot_scenario_names
     from .simulate import simulate
 
+    if args.scenario in robot_scenario_names() and args.scenario not in scenario_names():
+        return _cmd_run_robots(args, out)
+    if args.no_compare:
+        raise InputError("--no-compare applies to the robot scenarios of Chapter 4 only")
     sc = resolve_scenario(args.scenario, seed=args.seed)
-    result = simulate(sc, method=args.method)
+    if args.duration is not None:
+        sc = sc.with_changes(duration=args.duration)
+    result = simulate(sc, method=args.method or "exact")
     summary = {"scenario": sc.name, "graph": [n.name for n in sc.networks],
                "gains": sc.gains.as_dict(), "tau_m": sc.tau_m, "tau_M": sc.tau_M,
                "seed": sc.seed, "leader_input": sc.leader_input.describe(),
@@ -132,26 +152,149 @@ def _cmd_run(args, out):
                                     "message": a40.get("message")}
         summary["collision"] = collision
     out_dir = Path(args.out) if args.out else Path("sim-out") / sc.name
-    written = []
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        if not args.no_plots:
-            from .plots import write_all
+    if args.no_plots:
+        plots = None
+    else:
+        from .plots import write_all
 
-            written = [str(p) for p in write_all(result, out_dir)]
-        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True))
-        written.append(str(out_dir / "summary.json"))
-        if args.trajectory:
-            result.write_trajectory_csv(args.trajectory)
-            written.append(args.trajectory)
-    except OSError as exc:
-        raise InputError(f"cannot write output: {exc}") from None
-    summary["written"] = written
+        def plots(folder):
+            return write_all(result, folder)
+    summary["written"] = _write_outputs(out_dir, summary, plots,
+                                        (args.trajectory, result.write_trajectory_csv))
     if args.json:
         out.write(json.dumps(summary, indent=2) + "\n")
     else:
         out.write(_format_summary(summary))
     return EXIT_FAILED if result.diverged or _collided(collision) else 0
+
+
+def _write_outputs(out_dir, summary, write_plots, trajectory):
+    """Write the figures (``write_plots(out_dir)``), ``summary.json`` and the trajectory CSV
+    (``trajectory = (path, writer)``); return the paths written."""
+    written = []
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        if write_plots is not None:
+            written = [str(p) for p in write_plots(out_dir)]
+        (out_dir / "summary.json").write_text(json.dumps(summary, indent=2, allow_nan=True))
+        written.append(str(out_dir / "summary.json"))
+        if trajectory[0]:
+            trajectory[1](trajectory[0])
+            written.append(trajectory[0])
+    except OSError as exc:
+        raise InputError(f"cannot write output: {exc}") from None
+    return written
+
+
+#: Relative slack of the speed and turn-rate limit checks (the saturation is exact up to
+#: rounding of the integrator's arithmetic).
+_LIMIT_RTOL = 1e-9
+
+
+def _cmd_run_robots(args, out):
+    """``run`` for the unicycle scenarios of Chapter 4 (:mod:`sim_validate.robots`)."""
+    from .robot_scenarios import ROBOT_SCENARIOS, load_robot_scenario
+    from .robots import (
+        compare_collision_modes,
+        extra_path_length,
+        simulate_robots,
+        write_robot_plots,
+    )
+
+    if args.method is not None:
+        raise InputError(f"--method does not apply to {args.scenario}: the robot loop is "
+                         "nonlinear and is integrated by RK4 (sim_validate.robots)")
+    spec = ROBOT_SCENARIOS[args.scenario]
+    overrides = {} if args.duration is None else {"duration": args.duration}
+    sc = load_robot_scenario(args.scenario, seed=args.seed, **overrides)
+    start = time.perf_counter()
+    comparison = None
+    if sc.collision != "none" and not args.no_compare:
+        runs = compare_collision_modes(sc, modes=("apf", "cone"))
+        result = runs[sc.collision]
+        comparison = {}
+        for mode, run in runs.items():
+            row = {"min_distance": run.closest_approach[0],
+                   "min_distance_pair": list(run.closest_approach[1]),
+                   "min_distance_lower_bound": run.closest_approach_lower_bound,
+                   "final_formation_error": run.final_formation_error,
+                   "status": run.status}
+            if mode != "none":
+                row["path_deviation"] = float(run.path_deviation[-1].sum())
+                row["extra_path_length"] = float(extra_path_length(run, runs["none"]).sum())
+            comparison[mode] = row
+    else:
+        result = simulate_robots(sc)
+    seconds = time.perf_counter() - start
+    summary = {"scenario": sc.name, "description": spec.description, "source": spec.source,
+               "graph": sc.graph.name, "gains": sc.gains.as_dict(), "pid": list(sc.pid),
+               "tau_m": sc.tau_m, "tau_M": sc.tau_M, "seed": sc.seed,
+               "formation": sc.formation.describe(), "collision_mode": sc.collision,
+               "R": sc.R, "r": sc.r, "v_max": sc.v_max, "omega_max": sc.omega_max,
+               **result.summary()}
+    summary["limits_respected"] = bool(
+        result.max_speed <= sc.v_max * (1 + _LIMIT_RTOL)
+        and result.max_turn_rate <= sc.omega_max * (1 + _LIMIT_RTOL))
+    summary["seconds"] = seconds  # every run of the batch (the comparison included)
+    bound = summary["min_distance_lower_bound"]
+    summary["collided"] = bool(summary["min_distance"] <= 2 * sc.r)
+    summary["contact_excluded"] = bool(bound is not None and bound > 2 * sc.r)
+    if comparison is not None:
+        summary["comparison"] = comparison
+    out_dir = Path(args.out) if args.out else Path("sim-out") / sc.name
+    plots = None if args.no_plots else (lambda folder: write_robot_plots(result, folder))
+    summary["written"] = _write_outputs(out_dir, summary, plots,
+                                        (args.trajectory, result.write_trajectory_csv))
+    if args.json:
+        out.write(json.dumps(summary, indent=2) + "\n")
+    else:
+        out.write(_format_robot_summary(summary))
+    repulsion = sc.collision != "none"
+    return EXIT_FAILED if not result.success or (
+        repulsion and not summary["contact_excluded"]) else 0
+
+
+def _format_robot_summary(s):
+    from synth.collision import pair_name
+
+    g = s["gains"]
+    lines = [f"sim-validate run: {s['scenario']} — {s['description']} ({s['source']})",
+             f"  graph {s['graph']}, theta = {_fmt(g['theta'])}, lambda = {_fmt(g['lambda'])}, "
+             f"cbar = {_fmt(g['cbar'])}, PID {tuple(s['pid'])}, tau in ({_fmt(s['tau_m'])}, "
+             f"{_fmt(s['tau_M'])}) s, seed {s['seed']}, {_fmt(s['duration'])} s",
+             f"  formation: {s['formation']}; status: {s['status']}"
+             + (f" ({s['message']})" if s["message"] else ""),
+             f"  final formation error {s['final_formation_error']:.4g} m; max speed "
+             f"{s['max_speed']:.4g} m/s (limit {_fmt(s['v_max'])}), max turn rate "
+             f"{s['max_turn_rate']:.4g} rad/s (limit {_fmt(s['omega_max'])})"
+             + ("" if s["limits_respected"] else " — LIMIT EXCEEDED")]
+    if s["min_distance_pair"] != [0, 0]:
+        bound = s["min_distance_lower_bound"]
+        if s["collided"]:
+            verdict = "COLLISION (within 2r)"
+        elif s["contact_excluded"]:
+            verdict = f">= {bound:.6g} m between samples: clear of 2r"
+        elif bound is None:
+            verdict = "no bound between samples"
+        else:
+            verdict = f">= {bound:.6g} m between samples: contact with 2r NOT excluded"
+        lines.append(f"  closest approach {s['min_distance']:.6g} m "
+                     f"({pair_name(*s['min_distance_pair'])}) at t = "
+                     f"{s['min_distance_time']:.4g} s, {verdict}; 2r = {_fmt(2 * s['r'])} m, "
+                     f"R = {_fmt(s['R'])} m, repulsion: {s['collision_mode']}")
+    comparison = s.get("comparison")
+    if comparison:
+        none = comparison["none"]
+        lines.append(f"  repulsion vs none (same schedule): without repulsion the closest "
+                     f"approach is {none['min_distance']:.4g} m")
+        for mode in ("apf", "cone"):
+            c = comparison[mode]
+            lines.append(f"    {mode:<4} path deviation {c['path_deviation']:.4g} m·s, extra "
+                         f"path {c['extra_path_length']:.4g} m, closest {c['min_distance']:.6g}"
+                         f" m, final formation error {c['final_formation_error']:.3g} m")
+    lines.append(f"  simulated in {s['seconds']:.3f} s; wrote {len(s['written'])} files")
+    lines += [f"    {path}" for path in s["written"]]
+    return "\n".join(lines) + "\n"
 
 
 def _collided(collision):
@@ -282,7 +425,11 @@ def _cmd_validate(args, out):
 
 def _cmd_examples(args, out):
     from .examples import load_example_scenario, scenario_names, scenario_text
+    from .robot_scenarios import ROBOT_SCENARIOS, robot_scenario_text
 
+    if args.name in ROBOT_SCENARIOS and args.name not in scenario_names():
+        out.write(robot_scenario_text(args.name))
+        return 0
     if args.name:
         out.write(scenario_text(args.name))
         return 0
@@ -290,7 +437,12 @@ def _cmd_examples(args, out):
     for name in scenario_names():
         sc = load_example_scenario(name)
         rows.append({"name": name, "description": sc.description,
-                     "figures": sc.thesis.get("figures"), "graph": [n.name for n in sc.networks]})
+                     "figures": sc.thesis.get("figures"), "graph": [n.name for n in sc.networks],
+                     "kind": "double integrators"})
+    for name, spec in ROBOT_SCENARIOS.items():
+        rows.append({"name": name, "description": f"{spec.description} ({spec.source})",
+                     "figures": spec.source, "graph": [spec.build().graph.name],
+                     "kind": "unicycle robots"})
     if args.json:
         out.write(json.dumps(rows, indent=2) + "\n")
         return 0

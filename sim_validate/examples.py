@@ -57,5 +57,7 @@ def resolve_scenario(spec, seed=None):
     path = Path(spec)
     if path.exists() or path.suffix.lower() in (".yaml", ".yml", ".json"):
         return load_scenario(path, seed)
+    from .robot_scenarios import robot_scenario_names
+
     raise ScenarioError(f"{spec}: neither a scenario file nor an embedded scenario "
-                        f"(known: {', '.join(scenario_names())})")
+                        f"(known: {', '.join(scenario_names() + robot_scenario_names())})")

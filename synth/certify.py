@@ -76,6 +76,12 @@ __all__ = ["METHODS", "Certificate", "certify", "max_tau_M", "decay_rate", "ulti
 VERTEX_LIMIT = 3
 #: Relative margin the verification demands: λ_max(Φ) <= -tol ||Φ||, λ_min(P) >= tol ||P||.
 VERIFY_TOLERANCE = 1e-9
+#: Clarabel splits a large sparse LMI along its chordal cliques.  From this LMI size on, the
+#: non-compact form (clique overlaps kept as separate cone entries) is used: it is faster on large
+#: loops (the 207 x 207 LMI of the N = 30 cyclic benchmark: 94 s instead of 112 s) and slower on
+#: mid-sized ones (the 92 x 92 whole default loop: 38 s instead of 32 s for its τ_M bisection).
+#: Solutions are re-verified either way, so the choice affects only speed.
+LARGE_LMI = 150
 #: Strictness imposed in the solver, relative to the normalisation P ⪰ I.
 _STRICT = 1e-7
 
@@ -482,7 +488,9 @@ def _solve(built):
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            built["problem"].solve(solver=cp.CLARABEL)
+            settings = ({"chordal_decomposition_compact": False}
+                        if built.get("m", 0) >= LARGE_LMI else {})
+            built["problem"].solve(solver=cp.CLARABEL, **settings)
         status = built["problem"].status
     except cp.error.SolverError as exc:
         status = f"solver_error: {str(exc).splitlines()[0]}"
@@ -638,7 +646,7 @@ def certify(system, tau_M, tau_m=0.0, method="wirtinger", alpha=0.0, segments=32
     _set(built, tau_M, tau_m, alpha)
     seconds = 0.0
     if with_input:
-        status, seconds = _solve({"problem": built["minimise"]})
+        status, seconds = _solve({"problem": built["minimise"], "m": built["m"]})
         mu_star = built["x"].value[built["mu_index"]] if built["x"].value is not None else None
         if status != "optimal" or mu_star is None or not np.isfinite(mu_star):
             return Certificate(False, method, tau_M, tau_m, alpha, None,

@@ -52,6 +52,13 @@ def benchmark():
         tau, cert = max_tau_M(system, method=method, rel_tol=1e-3)
         print(f"   {method:10s} certifies {tau:.4f} s (verified margin {cert.margin:.2g}; "
               f"{time.perf_counter() - start:.1f} s); published {PUBLISHED[method]}")
+    # the clock-dependent function is piecewise linear on a uniform grid: refining the grid
+    # approaches the aperiodic limit (32 segments is the library default)
+    for segments in (64, 128):
+        start = time.perf_counter()
+        tau, cert = max_tau_M(system, method="clock", segments=segments, rel_tol=1e-3)
+        print(f"   clock, {segments:3d} segments: {tau:.4f} s (verified margin {cert.margin:.2g}; "
+              f"{time.perf_counter() - start:.1f} s)")
 
 
 def default_example():

@@ -23,13 +23,18 @@ Methods (``method=`` registry :data:`METHODS`)
     is non-negative because ``∫_0^s z^T W z <= (4 s²/π²) ∫_0^s ż^T W ż`` for ``z(0) = 0``
     (Wirtinger), and vanishes at resets; the LMI is the Jensen one with ``τ_M² W_l`` and
     ``(π²/4) e^{-2ατ_M} W_l`` (the penalty is π²/4 times larger for the same cost).
-``"looped"`` — Wirtinger plus looped terms [Seu12]_: ``Σ_l d_l q_l(ζ)`` with
-    ``q_l = 2ξ^T N_l z_l + z_l^T S_l z_l``; each term vanishes just before clock ``li``'s instant
-    (``d_l -> 0``) and just after it (``z_l = 0``), so V is continuous; ``V >= ||ξ||²_P`` is
-    guaranteed by ``[[P, N], [N^T, S/τ_M]] ≻ 0``.  ``V̇ + 2αV = ζ^T(Φ_0 + Σ_l d_l Φ_l)ζ`` is
-    affine in every ``d_l ∈ [0, τ_M]``: the LMI is imposed at the ``2^L`` vertices for up to
-    :data:`VERTEX_LIMIT` clocks, and through Young's inequality
-    ``d_l He(V_l U_l^T) ⪯ τ_M (U_l T_l U_l^T + V_l T_l^{-1} V_l^T)`` (a Schur complement) beyond.
+``"looped"`` — Wirtinger plus looped terms [Seu12]_, [FSR04]_: ``Σ_l d_l q_l(ζ)`` with
+    ``q_l = 2ξ^T N_l z_l + z_l^T S_l z_l``, and ``Σ_l d_l ∫_{t-s_l}^t e^{2α(σ-t)} ż_l^T U_l ż_l dσ``
+    (``U_l ⪰ 0``); each term vanishes just before clock ``li``'s instant (``d_l -> 0``) and just
+    after it (``z_l = 0``, empty integral), so V is continuous.  The integral term's derivative
+    ``d_l ż_l^T U_l ż_l - ∫ e^{2α(σ-t)} ż_l^T U_l ż_l`` is bounded with Jensen's inequality and
+    ``s_l <= τ_M - d_l`` (the current interval of clock ``li`` is at most τ_M), then with the
+    tangent of the convex ``1/(τ_M - d)`` at ``d = 0``:
+    ``-∫ <= -e^{-2ατ_M} z_l^T U_l z_l / s_l <= -e^{-2ατ_M} (1/τ_M + d_l/τ_M²) z_l^T U_l z_l``.
+    ``V >= ||ξ||²_P`` is guaranteed by ``[[P, N], [N^T, S/τ_M + e^{-2ατ_M} U/τ_M²]] ≻ 0`` (the
+    integral term is at least ``d_l e^{-2ατ_M} z_l^T U_l z_l / τ_M`` by Jensen's inequality).
+    ``V̇ + 2αV <= ζ^T(Φ_0 + Σ_l d_l Φ_l)ζ`` is affine in every ``d_l ∈ [0, τ_M]``: the LMI is
+    imposed at the ``2^L`` vertices, for up to :data:`VERTEX_LIMIT` clocks.
 ``"clock"`` — a clock-dependent quadratic Lyapunov function [Bri13]_ for one clock (e.g.
     synchronous sampling): ``V = ζ^T 𝒫(d) ζ`` with ``𝒫`` piecewise linear on a uniform grid of
     ``segments`` intervals of ``[0, τ_M]``; flow ``-𝒫' + He(𝒫 M) + 2α𝒫 ≺ 0`` at both ends of
@@ -242,7 +247,8 @@ def _problem(system, method, with_input=False, segments=32):
     vars_ = _Vars()
     par = {"tau": cp.Parameter(nonneg=True), "tau2": cp.Parameter(nonneg=True),
            "pen": cp.Parameter(nonneg=True), "two_alpha": cp.Parameter(nonneg=True),
-           "inv_tau": cp.Parameter(nonneg=True)}
+           "inv_tau": cp.Parameter(nonneg=True), "u_pen": cp.Parameter(nonneg=True),
+           "u_pos": cp.Parameter(nonneg=True)}
     if method == "clock":
         return _clock_problem(system, par, segments)
     # P on the structure blocks
@@ -339,7 +345,7 @@ def _looped_terms(system, vars_, m, Mx, Mz, mx_rows, mz_rows):
     n = system.n
     const = _Affine(m)
     alpha_const = _Affine(m)
-    dparts = []
+    dparts, upens = [], []
     supports = system.supports or [np.arange(n)] * system.L
     for li, comps in enumerate(system.clocks):
         phi = _Affine(m)
@@ -368,8 +374,22 @@ def _looped_terms(system, vars_, m, Mx, Mz, mx_rows, mz_rows):
             _outer_sym(phi, idx, [n + c], [1.0], id_, vd)
             if c != d:
                 _outer_sym(phi, idx, [n + d], [1.0], ic, vc)
+        # the integral term d_l ∫ ż^T U ż: Φ_l gets M_z^T U M_z; its Jensen penalty J_z^T U J_z
+        # enters with the coefficient e^{-2ατ}/τ in Φ_0 and again at the vertex d_l = τ
+        upen = _Affine(m)
+        ustart, upairs = vars_.sym("U", comps)
+        for k, (c, d) in enumerate(upairs):
+            idx = ustart + k
+            ic, vc = mz_rows[c]
+            id_, vd = mz_rows[d]
+            _outer_sym(phi, idx, ic, vc, id_, vd, 0.5 if c == d else 1.0)
+            if c == d:
+                upen.add(idx, [n + c], [n + c], [1.0])
+            else:
+                upen.add(idx, [n + c, n + d], [n + d, n + c], [1.0, 1.0])
         dparts.append(phi)
-    return {"const": const, "dalpha": alpha_const, "dparts": dparts}
+        upens.append(upen)
+    return {"const": const, "dalpha": alpha_const, "dparts": dparts, "upen": upens}
 
 
 def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
@@ -388,15 +408,16 @@ def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
             mask[start:start + len(pairs)] = 1.0
         Da = dalpha @ sps.diags(mask)
         phis.append(T @ x + par["two_alpha"] * (Da @ x))
+    upens = [U.matrix(nvar) @ x for U in extra["upen"]]
     cons = []
-    base = Phi0 + const
+    base = Phi0 + const - par["u_pen"] * sum(upens)
     L = system.L
     if L <= VERTEX_LIMIT:
         for vertex in itertools.product((0.0, 1.0), repeat=L):
             expr = base
             for li, on in enumerate(vertex):
                 if on:
-                    expr = expr + par["tau"] * phis[li]
+                    expr = expr + par["tau"] * phis[li] - par["u_pen"] * upens[li]
             cons.append(cp.reshape(expr, (m, m), order="C") << -strict)
     else:
         raise ValueError(f"method 'looped' is implemented for at most {VERTEX_LIMIT} clocks "
@@ -415,15 +436,31 @@ def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
         for k, (a, c) in enumerate(pairs):
             pos.add(start + k, [a, n + c], [n + c, a], [1.0, 1.0])
     Tpos = pos.matrix(nvar)
-    spos = _Affine(size)
+    spos, upos = _Affine(size), _Affine(size)
     for li, comps in enumerate(system.clocks):
-        kind, start, pairs = vars_.blocks["S"][li]
+        for name, acc in (("S", spos), ("U", upos)):
+            kind, start, pairs = vars_.blocks[name][li]
+            for k, (c, d) in enumerate(pairs):
+                if c == d:
+                    acc.add(start + k, [n + c], [n + c], [1.0])
+                else:
+                    acc.add(start + k, [n + c, n + d], [n + d, n + c], [1.0, 1.0])
+        # U_l ⪰ 0
+        kind, start, pairs = vars_.blocks["U"][li]
+        Um = _Affine(len(comps))
+        local = {int(c): j for j, c in enumerate(comps)}
         for k, (c, d) in enumerate(pairs):
             if c == d:
-                spos.add(start + k, [n + c], [n + c], [1.0])
+                Um.add(start + k, [local[c]], [local[c]], [1.0])
             else:
-                spos.add(start + k, [n + c, n + d], [n + d, n + c], [1.0, 1.0])
-    cons.append(cp.reshape(Tpos @ x + par["inv_tau"] * (spos.matrix(nvar) @ x), (size, size),
+                Um.add(start + k, [local[c], local[d]], [local[d], local[c]], [1.0, 1.0])
+        if len(comps) == 1:
+            cons.append(Um.matrix(nvar) @ x >= 0)
+        else:
+            cons.append(cp.reshape(Um.matrix(nvar) @ x, (len(comps), len(comps)),
+                                   order="C") >> 0)
+    cons.append(cp.reshape(Tpos @ x + par["inv_tau"] * (spos.matrix(nvar) @ x)
+                           + par["u_pos"] * (upos.matrix(nvar) @ x), (size, size),
                            order="C") >> 1e-6 * np.eye(size))
     return cons
 
@@ -479,6 +516,8 @@ def _set(built, tau_M, tau_m, alpha):
     par["two_alpha"].value = 2 * alpha
     gamma = 1.0 / tau_M if built["method"] == "jensen" else math.pi**2 / 4
     par["pen"].value = gamma * math.exp(-2 * alpha * tau_M)
+    par["u_pen"].value = math.exp(-2 * alpha * tau_M) / tau_M  # looped integral term
+    par["u_pos"].value = math.exp(-2 * alpha * tau_M) / tau_M**2
 
 
 def _solve(built):
@@ -582,10 +621,19 @@ def _verify(system, built, tau_M, tau_m, alpha):
     else:
         N = [vars_.value(x, "N", (n, p), li) for li in range(system.L)]
         S = [vars_.value(x, "S", (p, p), li) for li in range(system.L)]
-        values.update(N=N, S=S)
-        const = sum(-_He(Jx.T @ N[li] @ Jz) - Jz.T @ S[li] @ Jz for li in range(system.L))
+        U = [vars_.value(x, "U", (p, p), li) for li in range(system.L)]
+        values.update(N=N, S=S, U=U)
+        for Ul in U:
+            if np.linalg.eigvalsh((Ul + Ul.T) / 2)[0] < -VERIFY_TOLERANCE * max(
+                    np.abs(Ul).max(), 1e-300):
+                return False, None, values
+        e = math.exp(-2 * alpha * tau_M)
+        # V̇ + 2αV <= ζ^T (const + Σ_l d_l Φ_l) ζ, from the definitions in the module docstring
+        const = sum(-_He(Jx.T @ N[li] @ Jz) - Jz.T @ S[li] @ Jz - (e / tau_M) * Jz.T @ U[li] @ Jz
+                    for li in range(system.L))
         phis = [_He(Mx.T @ N[li] @ Jz) + _He(Jx.T @ N[li] @ Mz) + _He(Jz.T @ S[li] @ Mz)
                 + 2 * alpha * (_He(Jx.T @ N[li] @ Jz) + Jz.T @ S[li] @ Jz)
+                + Mz.T @ U[li] @ Mz - (e / tau_M**2) * Jz.T @ U[li] @ Jz
                 for li in range(system.L)]
         for vertex in itertools.product((0.0, tau_M), repeat=system.L):
             X = Phi0 + const + sum(d * ph for d, ph in zip(vertex, phis))
@@ -595,7 +643,7 @@ def _verify(system, built, tau_M, tau_m, alpha):
         for li in range(system.L):
             pos[:n, n:] += N[li]
             pos[n:, :n] += N[li].T
-            pos[n:, n:] += S[li] / tau_M
+            pos[n:, n:] += S[li] / tau_M + e * U[li] / tau_M**2
         margins.append(_margin_neg(-pos))
     margin = min(margins)
     return bool(margin > VERIFY_TOLERANCE), float(margin), values

@@ -2,6 +2,7 @@
 
 import json
 
+import control
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -154,6 +155,45 @@ def test_soundness_against_exact_periodic_sampling():
             certified += 1
             assert max(radii) < 1, (trial, theta, lam, cbar, tau)
     assert certified >= 5 and unstable_somewhere >= 5
+
+
+def test_looped_soundness_two_clocks():
+    """The looped method (with its integral term and the tangent bound that uses
+    s_l + d_l <= τ_M) on random one-follower loops, which have two clocks (own position and
+    the leader's): whenever certified at tau_M, synchronous periodic sampling with any period
+    h <= tau_M is stable.  Some random loops are unstable, so the test can fail."""
+    rng = np.random.default_rng(7)
+    net = Network.from_edges(1, [], [1])
+    certified = unstable_somewhere = 0
+    for trial in range(25):
+        theta = float(10 ** rng.uniform(0, 1.5))
+        lam = theta * float(rng.uniform(0.05, 0.6))
+        cbar = float(10 ** rng.uniform(-0.5, 0.5))
+        tau = float(10 ** rng.uniform(-1.5, -0.2))
+        system = consensus_loop(net, theta, lam, cbar)
+        assert system.L == 2
+        radii = [_synchronous_radius(system, h) for h in np.linspace(tau / 20, tau, 20)]
+        unstable_somewhere += max(radii) >= 1
+        if certify(system, tau, method="looped").certified:
+            certified += 1
+            assert max(radii) < 1, (trial, theta, lam, cbar, tau)
+    assert certified >= 5 and unstable_somewhere >= 3
+
+
+def test_looped_certifies_beyond_wirtinger_below_periodic_limit_random_zoh():
+    """Random stabilised second-order ZOH loops: the looped interval is at least the Wirtinger
+    one (it contains the Wirtinger functional: N = S = U = 0) and below the exact periodic
+    limit."""
+    rng = np.random.default_rng(3)
+    for trial in range(6):
+        A = rng.normal(size=(2, 2))
+        B = rng.normal(size=(2, 1))
+        K = -control.place(A, B, -rng.uniform(0.5, 2.0, 2))  # eig(A + BK) stable
+        system = zoh_loop(A, B, K)
+        periodic = periodic_limit_zoh(A, B, K, hmax=4.0, steps=2000)
+        tau_w = max_tau_M(system, method="wirtinger", rel_tol=1e-3)[0]
+        tau_l = max_tau_M(system, method="looped", rel_tol=1e-3)[0]
+        assert tau_w * (1 - 2e-3) <= tau_l < periodic, (trial, tau_w, tau_l, periodic)
 
 
 def test_certified_loop_converges_under_asynchronous_sampling():

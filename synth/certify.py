@@ -310,19 +310,7 @@ def _problem(system, method, with_input=False, segments=32):
         Phi0 = Phi0 - extra["mu"].matrix(nvar) @ x
     cons = [cp.reshape(Pmat.matrix(nvar) @ x, (n, n), order="C") >> np.eye(n)]
     for i, comps in enumerate(system.clocks):  # W_l ⪰ 0
-        Wm = _Affine(len(comps))
-        kind, start, pairs = vars_.blocks["W"][i]
-        local = {int(c): j for j, c in enumerate(comps)}
-        for k, (c, d) in enumerate(pairs):
-            if c == d:
-                Wm.add(start + k, [local[c]], [local[c]], [1.0])
-            else:
-                Wm.add(start + k, [local[c], local[d]], [local[d], local[c]], [1.0, 1.0])
-        if len(comps) == 1:
-            cons.append(Wm.matrix(nvar) @ x >= 0)
-        else:
-            cons.append(cp.reshape(Wm.matrix(nvar) @ x, (len(comps), len(comps)),
-                                   order="C") >> 0)
+        cons.append(_psd_block(vars_.blocks["W"][i], comps, x, nvar))
     strict = _STRICT * np.eye(m)
     if not looped:
         cons.append(cp.reshape(Phi0, (m, m), order="C") << -strict)
@@ -338,6 +326,23 @@ def _problem(system, method, with_input=False, segments=32):
         out["problem"] = cp.Problem(cp.Minimize(0), cons + [x[mu_index] <= par["mu_bound"]])
         out["mu_index"] = mu_index
     return out
+
+
+def _psd_block(block, comps, x, nvar):
+    """``X ⪰ 0`` for a symmetric variable block of :class:`_Vars` supported on ``comps``."""
+    import cvxpy as cp
+
+    kind, start, pairs = block
+    X = _Affine(len(comps))
+    local = {int(c): j for j, c in enumerate(comps)}
+    for k, (c, d) in enumerate(pairs):
+        if c == d:
+            X.add(start + k, [local[c]], [local[c]], [1.0])
+        else:
+            X.add(start + k, [local[c], local[d]], [local[d], local[c]], [1.0, 1.0])
+    if len(comps) == 1:
+        return X.matrix(nvar) @ x >= 0
+    return cp.reshape(X.matrix(nvar) @ x, (len(comps), len(comps)), order="C") >> 0
 
 
 def _looped_terms(system, vars_, m, Mx, Mz, mx_rows, mz_rows):
@@ -445,20 +450,7 @@ def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
                     acc.add(start + k, [n + c], [n + c], [1.0])
                 else:
                     acc.add(start + k, [n + c, n + d], [n + d, n + c], [1.0, 1.0])
-        # U_l ⪰ 0
-        kind, start, pairs = vars_.blocks["U"][li]
-        Um = _Affine(len(comps))
-        local = {int(c): j for j, c in enumerate(comps)}
-        for k, (c, d) in enumerate(pairs):
-            if c == d:
-                Um.add(start + k, [local[c]], [local[c]], [1.0])
-            else:
-                Um.add(start + k, [local[c], local[d]], [local[d], local[c]], [1.0, 1.0])
-        if len(comps) == 1:
-            cons.append(Um.matrix(nvar) @ x >= 0)
-        else:
-            cons.append(cp.reshape(Um.matrix(nvar) @ x, (len(comps), len(comps)),
-                                   order="C") >> 0)
+        cons.append(_psd_block(vars_.blocks["U"][li], comps, x, nvar))  # U_l ⪰ 0
     cons.append(cp.reshape(Tpos @ x + par["inv_tau"] * (spos.matrix(nvar) @ x)
                            + par["u_pos"] * (upos.matrix(nvar) @ x), (size, size),
                            order="C") >> 1e-6 * np.eye(size))

@@ -248,7 +248,8 @@ def _problem(system, method, with_input=False, segments=32):
     par = {"tau": cp.Parameter(nonneg=True), "tau2": cp.Parameter(nonneg=True),
            "pen": cp.Parameter(nonneg=True), "two_alpha": cp.Parameter(nonneg=True),
            "inv_tau": cp.Parameter(nonneg=True), "u_pen": cp.Parameter(nonneg=True),
-           "u_pos": cp.Parameter(nonneg=True)}
+           "u_pos": cp.Parameter(nonneg=True), "h_two_alpha": cp.Parameter(nonneg=True),
+           "tau_two_alpha": cp.Parameter(nonneg=True)}
     if method == "clock":
         return _clock_problem(system, par, segments)
     # P on the structure blocks
@@ -412,7 +413,7 @@ def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
         for kind, start, pairs in (vars_.blocks["N"][li], vars_.blocks["S"][li]):
             mask[start:start + len(pairs)] = 1.0
         Da = dalpha @ sps.diags(mask)
-        phis.append(T @ x + par["two_alpha"] * (Da @ x))
+        phis.append((T @ x, Da @ x))
     upens = [U.matrix(nvar) @ x for U in extra["upen"]]
     cons = []
     base = Phi0 + const - par["u_pen"] * sum(upens)
@@ -422,7 +423,9 @@ def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
             expr = base
             for li, on in enumerate(vertex):
                 if on:
-                    expr = expr + par["tau"] * phis[li] - par["u_pen"] * upens[li]
+                    # τ Φ_l, with τ·2α one parameter so that the problem stays DPP
+                    expr = (expr + par["tau"] * phis[li][0] + par["tau_two_alpha"] * phis[li][1]
+                            - par["u_pen"] * upens[li])
             cons.append(cp.reshape(expr, (m, m), order="C") << -strict)
     else:
         raise ValueError(f"method 'looped' is implemented for at most {VERTEX_LIMIT} clocks "
@@ -477,8 +480,9 @@ def _clock_problem(system, par, segments):
     strict = _STRICT * np.eye(m)
     for j in range(segments):
         for Pk in (Ps[j], Ps[j + 1]):
-            flow = Pk @ M + M.T @ Pk + par["two_alpha"] * Pk
-            X = -(Ps[j + 1] - Ps[j]) + h * flow
+            # (τ/K)(He(P M) + 2αP), with (τ/K)·2α one parameter so that the problem stays DPP
+            # (compiled once, re-solved with new parameter values)
+            X = -(Ps[j + 1] - Ps[j]) + h * (Pk @ M + M.T @ Pk) + par["h_two_alpha"] * Pk
             cons.append((X + X.T) / 2 << -h * strict)
     jump_nodes = cp.Parameter(segments + 1, nonneg=True)  # 1 where the node is in [τ_m, τ_M]
     for j in range(1, segments + 1):
@@ -495,6 +499,7 @@ def _set(built, tau_M, tau_m, alpha):
         K = built["segments"]
         par["tau"].value = tau_M / K
         par["two_alpha"].value = 2 * alpha
+        par["h_two_alpha"].value = tau_M / K * 2 * alpha
         # J P(h) J ⪯ P(0) for h in [τ_m, τ_M]: P is affine on each segment, so it suffices at
         # the nodes from the one at or below τ_m up to τ_M
         first = max(1, int(np.floor(tau_m / (tau_M / K) * (1 + 1e-12))))
@@ -506,6 +511,7 @@ def _set(built, tau_M, tau_m, alpha):
     par["tau2"].value = tau_M**2
     par["inv_tau"].value = 1.0 / tau_M
     par["two_alpha"].value = 2 * alpha
+    par["tau_two_alpha"].value = tau_M * 2 * alpha
     gamma = 1.0 / tau_M if built["method"] == "jensen" else math.pi**2 / 4
     par["pen"].value = gamma * math.exp(-2 * alpha * tau_M)
     par["u_pen"].value = math.exp(-2 * alpha * tau_M) / tau_M  # looped integral term

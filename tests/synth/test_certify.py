@@ -85,6 +85,20 @@ def test_verification_rejects_tampered_solutions():
     assert not ok
 
 
+def test_every_method_builds_a_dpp_problem():
+    """Each certificate problem is built once and re-solved with new τ, α (bisections): that
+    needs cvxpy's DPP form, or every solve recompiles the problem (15x slower for 'clock')."""
+    system = consensus_loop(Network.from_edges(1, [], [1]), 5.0, 1.0, 1.0)
+    for method in ("jensen", "wirtinger", "looped"):
+        for with_input in (False, True):
+            built = certify_module._built(system, method, with_input, 32)
+            assert built["problem"].is_dpp(), (method, with_input)
+            if with_input:
+                assert built["minimise"].is_dpp(), method
+    bench = zoh_loop(A_BENCH, B_BENCH, K_BENCH)
+    assert certify_module._built(bench, "clock", False, 8)["problem"].is_dpp()
+
+
 def test_inaccurate_status_is_not_certified(monkeypatch):
     system = zoh_loop(A_BENCH, B_BENCH, K_BENCH)
     monkeypatch.setattr(certify_module, "_solve", lambda built: ("optimal_inaccurate", 0.0))

@@ -54,7 +54,7 @@ def benchmark():
               f"{time.perf_counter() - start:.1f} s); published {PUBLISHED[method]}")
     # the clock-dependent function is piecewise linear on a uniform grid: refining the grid
     # approaches the aperiodic limit (32 segments is the library default)
-    for segments in (64, 128):
+    for segments in (64, 128, 256):
         start = time.perf_counter()
         tau, cert = max_tau_M(system, method="clock", segments=segments, rel_tol=1e-3)
         print(f"   clock, {segments:3d} segments: {tau:.4f} s (verified margin {cert.margin:.2g}; "

@@ -48,6 +48,14 @@ def test_benchmark_methods_in_order_of_conservatism(benchmark_limits):
     assert t["clock"] >= 1.6
 
 
+def test_clock_grid_refinement(benchmark_limits):
+    """The clock-dependent function on a finer grid certifies more (a piecewise-linear function
+    on 32 segments is one on 64), still below the exact periodic limit."""
+    tau64 = max_tau_M(zoh_loop(A_BENCH, B_BENCH, K_BENCH), method="clock", segments=64,
+                      rel_tol=1e-3)[0]
+    assert benchmark_limits["clock"] < tau64 < periodic_limit_zoh(A_BENCH, B_BENCH, K_BENCH)
+
+
 def test_benchmark_tightness(benchmark_limits):
     """Certified just below the reported limit, not at 1.05 times it (bisection tolerance)."""
     system = zoh_loop(A_BENCH, B_BENCH, K_BENCH)

@@ -21,3 +21,9 @@ def test_notebook_executes(path, tmp_path):
     if path.name.startswith("01-"):
         assert "[REFUTED  ] A.45" in outputs and "ERRATUM E-A.45" in outputs
         assert "'undecided': 0" in outputs
+    if path.name.startswith("02-"):
+        assert "in order of conservatism, all below the periodic limit: True" in outputs
+        assert "each row of E is -B^T on one observer error: True" in outputs
+        assert outputs.count("certified at tau_M = 0.1 s: True") == 2
+        assert any(line.startswith("simulated decay rate") and line.endswith("True")
+                   for line in outputs.splitlines())  # simulated decay >= certified

@@ -42,7 +42,6 @@ from __future__ import annotations
 
 import io
 import math
-import numbers
 import os
 import re
 import warnings
@@ -53,7 +52,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from synth import _validate
-from synth.exceptions import InputError
+from synth._validate import call_as
+from synth._validate import is_integer as _is_int
+from synth._validate import short_repr as _short
 from synth.graph import Network
 
 from .exceptions import ScheduleError
@@ -94,24 +95,9 @@ def _fmt_two(a, b):
     return sa, sb
 
 
-def _short(obj, limit=60):
-    """A one-line, shortened ``repr`` of ``obj`` for messages."""
-    text = " ".join(repr(obj).split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def _checked(helper, *args):
     """Call a :mod:`synth._validate` helper, re-raising its error as :class:`ScheduleError`."""
-    try:
-        return helper(*args)
-    except ScheduleError:
-        raise
-    except InputError as exc:
-        raise ScheduleError(str(exc)) from None
-
-
-def _is_int(value):
-    return isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, bool)
+    return call_as(ScheduleError, helper, *args)
 
 
 def _link(obj):

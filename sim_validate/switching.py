@@ -29,7 +29,6 @@ References
 from __future__ import annotations
 
 import math
-import numbers
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -37,7 +36,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from synth import _validate
-from synth.exceptions import InputError
+from synth._validate import call_as
+from synth._validate import is_integer as _is_int
+from synth._validate import short_repr as _short
 
 from .exceptions import SwitchingError
 
@@ -65,24 +66,9 @@ def _fmt_vs(x, ref):
     return repr(float(x)) if sx == _fmt(ref) and x != ref else sx
 
 
-def _short(obj, limit=60):
-    """A one-line, shortened ``repr`` of ``obj`` for messages."""
-    text = " ".join(repr(obj).split())
-    return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
 def _checked(helper, *args):
     """Call a :mod:`synth._validate` helper, re-raising its error as :class:`SwitchingError`."""
-    try:
-        return helper(*args)
-    except SwitchingError:
-        raise
-    except InputError as exc:
-        raise SwitchingError(str(exc)) from None
-
-
-def _is_int(value):
-    return isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, bool)
+    return call_as(SwitchingError, helper, *args)
 
 
 def _nonnegative_integer(value, name):

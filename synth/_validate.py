@@ -17,7 +17,32 @@ __all__ = [
     "nonnegative_number",
     "positive_integer",
     "sampling_bounds",
+    "is_integer",
+    "short_repr",
+    "call_as",
 ]
+
+
+def is_integer(value):
+    """True for Python and numpy integers (booleans excluded)."""
+    return isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, bool)
+
+
+def short_repr(obj, limit=60):
+    """A one-line, shortened ``repr`` of ``obj`` for messages."""
+    text = " ".join(repr(obj).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def call_as(error, helper, *args):
+    """Call ``helper(*args)``, re-raising its :class:`InputError` as ``error`` (a subclass of
+    :class:`InputError` or :class:`ValueError` of a calling package); ``error`` passes through."""
+    try:
+        return helper(*args)
+    except error:
+        raise
+    except InputError as exc:
+        raise error(str(exc)) from None
 
 
 def real_number(value, name):

@@ -38,6 +38,7 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
+from ._validate import is_integer as _is_int
 from .exceptions import GraphError, InputError
 
 __all__ = ["Network", "load_graph_file", "parse_graph_dict"]
@@ -47,10 +48,6 @@ _MATRIX_FORM_KEYS = {"name", "adjacency", "pinning"}
 #: Followers above which dense linear algebra is avoided (an N x N float64 array of this size
 #: is 32 MB, and a dense eigendecomposition takes seconds).
 DENSE_LIMIT = 2000
-
-
-def _is_int(value):
-    return isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, bool)
 
 
 def _is_real(value):

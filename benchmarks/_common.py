@@ -1,5 +1,8 @@
 """Helpers shared by the benchmark scripts (not a test: these print figures)."""
 
+import statistics
+import time
+
 import numpy as np
 
 from synth.graph import Network
@@ -22,3 +25,15 @@ def random_network(N, edges_per_follower=3, seed=0):
     pinning = np.zeros(N)
     pinning[list(pins)] = 1.0
     return Network(senders, receivers, np.ones(len(senders)), pinning, name=f"random-{N}")
+
+
+def timed(scenario, method="exact", repeat=1):
+    """Median wall time of ``repeat`` simulations of ``scenario``, and the last result."""
+    from sim_validate.simulate import simulate
+
+    times, result = [], None
+    for _ in range(repeat):
+        start = time.perf_counter()
+        result = simulate(scenario, method=method)
+        times.append(time.perf_counter() - start)
+    return statistics.median(times), result

@@ -15,25 +15,14 @@ Run: python benchmarks/bench_collision.py [--repeat 3] [--ode-duration 5]
 """
 
 import argparse
-import statistics
-import time
 
 import numpy as np
+from _common import timed
 
 import sim_validate.reference as reference
 from sim_validate.examples import load_example_scenario, scenario_names
-from sim_validate.simulate import simulate
 
 TARGET_SECONDS = 5.0
-
-
-def timed(sc, method="exact", repeat=1):
-    times, result = [], None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = simulate(sc, method=method)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
 
 
 def deviation(a, b):

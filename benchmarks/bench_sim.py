@@ -13,26 +13,15 @@ Run: python benchmarks/bench_sim.py [--repeat 3] [--ode-duration 10]
 """
 
 import argparse
-import statistics
-import time
 
 import numpy as np
-from _common import random_network
+from _common import random_network, timed
 
 from sim_validate.examples import load_example_scenario
 from sim_validate.model import Gains
 from sim_validate.scenario import Scenario, random_initial_state
 from sim_validate.signals import LeaderInput
 from sim_validate.simulate import simulate
-
-
-def timed(sc, method="exact", repeat=1):
-    times, result = [], None
-    for _ in range(repeat):
-        start = time.perf_counter()
-        result = simulate(sc, method=method)
-        times.append(time.perf_counter() - start)
-    return statistics.median(times), result
 
 
 def main():

@@ -17,6 +17,7 @@ __all__ = [
     "nonnegative_number",
     "positive_integer",
     "sampling_bounds",
+    "TAU_M_RANGE",
     "is_integer",
     "short_repr",
     "call_as",
@@ -80,8 +81,17 @@ def positive_integer(value, name):
     return int(value)
 
 
+#: Supported range of the largest sampling interval τ_M, seconds.  Below a nanosecond the
+#: region of Theorem 24 (θ_max = ϱ̄/τ_M, constants growing like θ²) and the certificates'
+#: gains leave double precision (θ² overflows near τ_M = 1e-154 s, and far earlier the LMI
+#: data lose every digit); above 10⁶ s (11.6 days) exponentials such as e^{2θτ_M} overflow for
+#: any usable gain.  Neither end is a sampling period a consensus network runs at.
+TAU_M_RANGE = (1e-9, 1e6)
+
+
 def sampling_bounds(tau_m, tau_M):
-    """Validate the sampling bounds of (2.12), ``0 <= tau_m < tau_M``.
+    """Validate the sampling bounds of (2.12), ``0 <= tau_m < tau_M``, with τ_M in
+    :data:`TAU_M_RANGE`.
 
     Returns
     -------
@@ -89,6 +99,10 @@ def sampling_bounds(tau_m, tau_M):
     """
     tau_M = positive_number(tau_M, "tau_M")
     tau_m = nonnegative_number(tau_m, "tau_m")
+    low, high = TAU_M_RANGE
+    if not low <= tau_M <= high:
+        raise InputError(f"tau_M = {tau_M!r} s is outside the supported range [{low:g}, "
+                         f"{high:g}] s (the constants and certificates leave double precision)")
     if tau_m >= tau_M:
         raise InputError(f"tau_m must be < tau_M, got tau_m = {tau_m!r} >= tau_M = {tau_M!r}")
     return tau_m, tau_M

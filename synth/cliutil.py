@@ -5,12 +5,33 @@ top-level error handling that maps exceptions onto exit statuses."""
 import argparse
 import math
 import os
+import signal
 import sys
 
-from .exceptions import EXIT_INPUT, SynthError
+from .exceptions import EXIT_INPUT, EXIT_NO_CERTIFICATE, SynthError
 
 __all__ = ["Parser", "finite_float", "positive_float", "positive_int", "nonnegative_int",
-           "run_main"]
+           "run_main", "Terminated", "EXIT_SIGINT", "EXIT_SIGTERM", "add_quiet"]
+
+#: Exit statuses after SIGINT and SIGTERM (128 + the signal number, as a shell reports them).
+EXIT_SIGINT = 128 + signal.SIGINT
+EXIT_SIGTERM = 128 + signal.SIGTERM
+
+
+class Terminated(BaseException):
+    """Raised in the main thread when the process receives SIGTERM (like KeyboardInterrupt
+    for SIGINT), so that ``finally`` blocks and context managers stop worker processes and
+    remove temporary files before the command exits with status 143."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+def add_quiet(parser):
+    """Add ``--quiet`` (no progress line on a terminal) to a sub-command's parser."""
+    parser.add_argument("--quiet", "-q", action="store_true",
+                        help="draw no progress line on stderr (drawn only on a terminal anyway)")
 
 
 class Parser(argparse.ArgumentParser):
@@ -68,21 +89,38 @@ def run_main(prog, handler, args):
     """
     command = getattr(args, "command", None)
     label = f"{prog} {command}" if command else prog
+    previous = None
+    try:
+        previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    except ValueError:  # not the main thread (a test calling main() from a thread)
+        previous = None
     try:
         return handler(args, sys.stdout)
     except SynthError as exc:
         print(f"{label}: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except (OverflowError, FloatingPointError) as exc:
+        # a number left double precision: no result can be certified from it (exit 3), and
+        # the inputs that cause it are refused up front where they can be named (exit 2)
+        print(f"{label}: error: not certified: numerical overflow ({exc}); the inputs are "
+              "outside the range this computation supports", file=sys.stderr)
+        return EXIT_NO_CERTIFICATE
     except BrokenPipeError:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
-        print(f"{prog}: interrupted", file=sys.stderr)
-        return 130
+        print(f"{label}: interrupted (SIGINT); partial results were not written", file=sys.stderr)
+        return EXIT_SIGINT
+    except Terminated:
+        print(f"{label}: terminated (SIGTERM); partial results were not written", file=sys.stderr)
+        return EXIT_SIGTERM
     except Exception as exc:  # an unexpected bug: one line unless SYNTH_DEBUG is set
         if os.environ.get("SYNTH_DEBUG"):
             raise
         print(f"{label}: internal error: {type(exc).__name__}: {exc} "
               "(set SYNTH_DEBUG=1 for a traceback)", file=sys.stderr)
         return 1
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)

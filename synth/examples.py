@@ -24,6 +24,8 @@ __all__ = [
     "load_example",
     "example_text",
     "resolve_graphs",
+    "Sampling",
+    "resolve_sampling",
 ]
 
 
@@ -181,3 +183,95 @@ def resolve_graphs(spec):
         f"(examples: {', '.join(sorted([*EXAMPLES, *EXAMPLE_SETS]))})"
     )
 
+
+
+@dataclass(frozen=True)
+class Sampling:
+    """The sampling bounds a command runs with, and where each came from.
+
+    Attributes
+    ----------
+    tau_m, tau_M : float
+    tau_m_source, tau_M_source : str
+        ``"--tau-m"`` / ``"--tau-M"`` when given on the command line, ``"example NAME"`` when
+        taken from an embedded example, ``"default"`` for τ_m = 0 on a graph file.
+    """
+
+    tau_m: float
+    tau_M: float
+    tau_m_source: str
+    tau_M_source: str
+
+    def describe(self):
+        """One line for reports: ``tau_m = 0.01 s (example thesis-fig-2.3), tau_M = ...``."""
+        return (f"tau_m = {self.tau_m:g} s ({self.tau_m_source}), tau_M = {self.tau_M:g} s "
+                f"({self.tau_M_source})")
+
+    def as_dict(self):
+        return {"tau_m": self.tau_m, "tau_M": self.tau_M, "tau_m_source": self.tau_m_source,
+                "tau_M_source": self.tau_M_source}
+
+
+def resolve_sampling(graphs, tau_M=None, tau_m=None):
+    """The one rule every command uses for (τ_m, τ_M) of (2.12).
+
+    * ``τ_M``: the value given (``--tau-M``); otherwise the embedded examples' own value
+      (all of them must carry the same); a graph file, or an example for which the thesis gives
+      none, needs ``--tau-M``.
+    * ``τ_m``: the value given (``--tau-m``); otherwise the examples' own value when every graph
+      is an embedded example carrying the same one (whether or not ``--tau-M`` was given);
+      otherwise 0.
+
+    Parameters
+    ----------
+    graphs : list of (Network, Example or None)
+        As returned by :func:`resolve_graphs`.
+    tau_M, tau_m : float, optional
+        The command-line values.
+
+    Returns
+    -------
+    Sampling
+        Validated by :func:`synth._validate.sampling_bounds` (``0 <= τ_m < τ_M``).
+
+    Raises
+    ------
+    InputError
+        Naming the graph that lacks a τ_M, or the bounds that conflict.
+    """
+    from ._validate import sampling_bounds
+
+    examples = [ex for _, ex in graphs]
+    tau_M_source = "--tau-M"
+    if tau_M is None:
+        if any(ex is None for ex in examples):
+            name = next(net.label for net, ex in graphs if ex is None)
+            raise InputError(f"--tau-M is required for graph file '{name}' (only embedded "
+                             "examples carry their own tau_M)")
+        missing = [ex.name for ex in examples if ex.tau_M is None]
+        if missing:
+            raise InputError(f"the thesis gives no tau_M for example '{missing[0]}': pass "
+                             "--tau-M")
+        known = sorted({ex.tau_M for ex in examples})
+        if len(known) != 1:
+            raise InputError(f"the examples have different tau_M ({known}): pass --tau-M")
+        tau_M = known[0]
+        tau_M_source = _example_source(examples)
+    tau_m_source = "--tau-m"
+    if tau_m is None:
+        values = {None if ex is None else ex.tau_m for ex in examples}
+        if len(values) == 1 and None not in values:
+            tau_m = values.pop()
+            tau_m_source = _example_source(examples)
+        else:
+            tau_m, tau_m_source = 0.0, "default"
+    if tau_m_source != "--tau-m" and tau_M is not None and tau_m >= tau_M:
+        raise InputError(f"tau_M = {tau_M:g} s is not above the example's tau_m = {tau_m:g} s: "
+                         "pass --tau-m as well")
+    tau_m, tau_M = sampling_bounds(tau_m, tau_M)
+    return Sampling(tau_m, tau_M, tau_m_source, tau_M_source)
+
+
+def _example_source(examples):
+    names = sorted({ex.name for ex in examples})
+    return f"example {names[0]}" if len(names) == 1 else f"examples {', '.join(names)}"

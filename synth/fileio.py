@@ -1,0 +1,90 @@
+"""Writing result files safely: atomically, and never with NaN or Infinity in JSON.
+
+Every file the three packages write goes through this module:
+
+* :func:`atomic_open` / :func:`atomic_write_text` / :func:`atomic_write_bytes` write into a
+  temporary file in the destination's own folder and ``os.replace`` it onto the destination only
+  when the whole content is written (same folder, so the rename is atomic on POSIX).  An
+  exception or a signal in between leaves the destination as it was — the old file or nothing —
+  and removes the temporary file.
+* :func:`dumps_json` / :func:`write_json` serialise with ``allow_nan=False``: a NaN or an
+  infinity in a result is a bug to surface, never a value to write (JSON has no such numbers).
+"""
+
+import contextlib
+import json
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["atomic_open", "atomic_write_text", "atomic_write_bytes", "dumps_json",
+           "write_json", "TEMP_PREFIX"]
+
+#: Prefix of the temporary files (hidden, so a folder listing during a write stays clean).
+TEMP_PREFIX = ".tmp-"
+
+
+@contextlib.contextmanager
+def atomic_open(path, mode="w", encoding="utf-8", newline=None):
+    """Open ``path`` for writing so that it appears only complete (a context manager).
+
+    Parameters
+    ----------
+    path : str or path-like
+    mode : {"w", "wb"}
+    encoding, newline : passed to :func:`open` in text mode.
+
+    Yields
+    ------
+    file object
+        Writes go to a temporary file beside ``path``; on a clean exit it is flushed, synced
+        and renamed onto ``path``; on an exception it is removed and ``path`` is untouched.
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_open writes whole files: mode 'w' or 'wb', not {mode!r}")
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{path.name}.", dir=path.parent or ".")
+    try:
+        kwargs = {} if "b" in mode else {"encoding": encoding, "newline": newline}
+        with os.fdopen(fd, mode, **kwargs) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(tmp)
+        raise
+
+
+def _umask():
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def atomic_write_text(path, text, encoding="utf-8"):
+    """Write ``text`` to ``path`` atomically (see :func:`atomic_open`)."""
+    with atomic_open(path, "w", encoding=encoding) as fh:
+        fh.write(text)
+
+
+def atomic_write_bytes(path, data):
+    """Write ``data`` to ``path`` atomically (see :func:`atomic_open`)."""
+    with atomic_open(path, "wb") as fh:
+        fh.write(data)
+
+
+def dumps_json(obj, indent=2, **kwargs):
+    """``json.dumps`` with ``allow_nan=False`` (raises ``ValueError`` on NaN or infinity)."""
+    return json.dumps(obj, indent=indent, allow_nan=False, **kwargs)
+
+
+def write_json(path, obj, indent=2):
+    """Write ``obj`` as JSON to ``path``, atomically and without NaN or infinity.
+
+    The text is serialised first, so a value JSON cannot hold raises before anything is
+    written.
+    """
+    atomic_write_text(path, dumps_json(obj, indent=indent) + "\n")

@@ -166,6 +166,8 @@ class BoundCheck:
         ``max_t observed / claimed``; above 1 the bound is violated.
     worst_time : float
     claimed, observed : ndarray
+    alpha : float
+        α of (2.23) for this run's initial state, ``(W_0 - k/σ)/(λ l_1)`` (A.51).
     """
 
     applies: bool
@@ -173,10 +175,12 @@ class BoundCheck:
     worst_time: float
     claimed: np.ndarray
     observed: np.ndarray
+    alpha: float = float("nan")
 
     def as_dict(self):
         return {"applies": self.applies, "worst_ratio": self.worst_ratio,
-                "worst_time": self.worst_time, "holds": bool(self.worst_ratio <= 1.0)}
+                "worst_time": self.worst_time, "holds": bool(self.worst_ratio <= 1.0),
+                "alpha": self.alpha}
 
 
 def bound_constants(theorem, gains):
@@ -222,5 +226,6 @@ def bound_2_23(result, theorem):
     observed = result.total_tracking_error()
     ratio = observed / claimed
     worst = int(np.nanargmax(ratio))
+    alpha = (W0 - k / sigma) / at["l1_lambda"]  # (A.51)
     return BoundCheck(consts["applies"], float(ratio[worst]), float(result.t[worst]), claimed,
-                      observed)
+                      observed, float(alpha))

@@ -712,9 +712,23 @@ def certify(system, tau_M, tau_m=0.0, method="wirtinger", alpha=0.0, segments=32
                        values.get("mu"))
 
 
+def _report(progress, status):
+    if progress is not None:
+        progress.update(1, status=status)
+
+
 def max_tau_M(system, tau_m=0.0, method="wirtinger", alpha=0.0, hi=None, rel_tol=1e-3,
-              segments=32, max_steps=40):
+              segments=32, max_steps=40, start=None, progress=None):
     """The largest certified ``τ_M`` (bisection; every reported value was itself verified).
+
+    Parameters
+    ----------
+    start : float, optional
+        An interval believed certifiable (e.g. the τ_M just certified): the search starts
+        there instead of at a small multiple of the fastest time constant.  It is certified
+        again like every other point, so a wrong hint costs time, never soundness.
+    progress : synth.progress.Progress, optional
+        Advanced once per LMI solved, with the current bracket as its status.
 
     Returns
     -------
@@ -724,20 +738,28 @@ def max_tau_M(system, tau_m=0.0, method="wirtinger", alpha=0.0, hi=None, rel_tol
     """
     # start from a small interval (relative to the fastest dynamics), grow if needed
     scale = 1.0 / max(np.linalg.norm(system.flow, 2), 1e-12)
-    lo = max(tau_m * 1.001, 0.01 * scale)
-    for _ in range(4):
+    cert = None
+    if start is not None and start > tau_m:
+        lo = float(start)
         cert = certify(system, lo, tau_m, method, alpha, segments)
-        if cert.certified:
-            break
-        lo *= 10
-    else:
-        return None, None
+        _report(progress, f"tau_M >= {lo:.4g} s?")
+    if cert is None or not cert.certified:
+        lo = max(tau_m * 1.001, 0.01 * scale)
+        for _ in range(4):
+            cert = certify(system, lo, tau_m, method, alpha, segments)
+            _report(progress, f"tau_M >= {lo:.4g} s?")
+            if cert.certified:
+                break
+            lo *= 10
+        else:
+            return None, None
     lo_cert = cert
     hi = hi or 2 * lo
     steps = 0
     while steps < max_steps:  # grow until infeasible
         cert = certify(system, hi, tau_m, method, alpha, segments)
         steps += 1
+        _report(progress, f"tau_M in [{lo:.4g}, >{hi:.4g}] s")
         if not cert.certified:
             break
         lo, lo_cert, hi = hi, cert, hi * 2
@@ -751,22 +773,41 @@ def max_tau_M(system, tau_m=0.0, method="wirtinger", alpha=0.0, hi=None, rel_tol
             lo, lo_cert = mid, cert
         else:
             hi = mid
+        _report(progress, f"tau_M in [{lo:.4g}, {hi:.4g}] s")
     return lo, lo_cert
 
 
 def decay_rate(system, tau_M, tau_m=0.0, method="wirtinger", rel_tol=2e-2, segments=32,
-               max_steps=30):
+               max_steps=30, lower=None, progress=None):
     """The largest certified decay rate α at ``tau_M`` (bisection); ``(0.0, cert)`` if only
-    stability (α = 0) is certified, ``(None, cert)`` if not even that."""
-    cert0 = certify(system, tau_M, tau_m, method, 0.0, segments)
-    if not cert0.certified:
-        return None, cert0
-    lo, lo_cert = 0.0, cert0
-    hi = 1.0
+    stability (α = 0) is certified, ``(None, cert)`` if not even that.
+
+    Parameters
+    ----------
+    lower : float, optional
+        A rate believed certifiable (e.g. the best rate found so far by a tuner): tried first
+        and, when certified, the bracket starts there.  Certified again like every other point.
+    progress : synth.progress.Progress, optional
+        Advanced once per LMI solved, with the current bracket as its status.
+    """
+    lo_cert = None
+    if lower is not None and lower > 0:
+        cert = certify(system, tau_M, tau_m, method, float(lower), segments)
+        _report(progress, f"alpha >= {lower:.4g} 1/s?")
+        if cert.certified:
+            lo, lo_cert, hi = float(lower), cert, 1.5 * float(lower)
+    if lo_cert is None:
+        cert0 = certify(system, tau_M, tau_m, method, 0.0, segments)
+        _report(progress, "stable?")
+        if not cert0.certified:
+            return None, cert0
+        lo, lo_cert = 0.0, cert0
+        hi = 1.0
     steps = 0
     while steps < max_steps:
         cert = certify(system, tau_M, tau_m, method, hi, segments)
         steps += 1
+        _report(progress, f"alpha in [{lo:.4g}, >{hi:.4g}] 1/s")
         if not cert.certified:
             break
         lo, lo_cert, hi = hi, cert, hi * 4
@@ -778,6 +819,7 @@ def decay_rate(system, tau_M, tau_m=0.0, method="wirtinger", rel_tol=2e-2, segme
             lo, lo_cert = mid, cert
         else:
             hi = mid
+        _report(progress, f"alpha in [{lo:.4g}, {hi:.4g}] 1/s")
         if lo == 0 and hi < 1e-8:
             break
     return lo, lo_cert

@@ -1,22 +1,44 @@
 """Command-line interface ``synth`` (a thin layer over :mod:`synth`).
 
 ``synth gains [GRAPH ...]``
-    Theorem 24 for one graph, Theorem 29 for several (a switching set).  No GRAPH: the
-    default example (Figure 2.3, ``tau_M = 0.1 s``).  GRAPH is a graph file or the name of an
-    embedded example (``synth examples`` lists them).
+    For one graph, the design card first (:mod:`synth.design`: the thesis's gains and a tuned
+    triple, each certified by the sampled-data certificate engine, the best checked by
+    simulation), then Theorem 24's analytic region; ``--analytic-only`` prints Theorem 24
+    alone.  Several graphs (a switching set): Theorem 29.  No GRAPH: the default example
+    (Figure 2.3, ``tau_M = 0.1 s``).  GRAPH is a graph file or the name of an embedded example
+    (``synth examples`` lists them).
+``synth certify GRAPH --theta T --lambda L --cbar C``, ``synth tune GRAPH``
+    The certificate engine (:mod:`synth.netcert`) on given gains, and its tuner.
 ``synth examples [NAME]``
     List the embedded examples, or print one as a graph file.
 
+Sampling bounds follow one rule for every command (:func:`synth.examples.resolve_sampling`):
+an embedded example's own τ_m and τ_M unless given; τ_m = 0 for graph files.
+
 Exit status: 0 on success, 2 for bad input (one line on stderr naming the culprit), 3 when no
-verified certificate can be produced, 1 for an unexpected internal error.
+verified certificate can be produced (or the design card's simulation check fails), 130/143
+after SIGINT/SIGTERM, 1 for an unexpected internal error.  Long computations draw a progress
+line on stderr when it is a terminal (``--quiet`` turns it off).
 """
 
-import json
 import sys
 
 from . import __version__
-from .cliutil import Parser, finite_float, positive_float, positive_int, run_main
+from .cliutil import (
+    Parser,
+    add_quiet,
+    finite_float,
+    nonnegative_int,
+    positive_float,
+    positive_int,
+    run_main,
+)
 from .exceptions import InputError
+from .fileio import dumps_json
+
+#: Certificate methods of the network commands (``clock`` handles one clock only: it serves the
+#: single-loop benchmarks of :mod:`synth.certify`, not a network with one clock per link).
+NETWORK_METHODS = ("jensen", "wirtinger", "looped")
 
 __all__ = ["get_parser", "main"]
 
@@ -38,9 +60,13 @@ def get_parser():
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
     sub.required = True
 
-    gains = sub.add_parser("gains", help="Theorem 24 (one graph) or Theorem 29 (several)",
-                           description="Compute Omega, P, Q, the constants of Appendix A, the "
-                           "admissible gain region and recommended gains.")
+    gains = sub.add_parser("gains", help="certified gains (design card) and Theorem 24, or "
+                           "Theorem 29 for several graphs",
+                           description="Certified usable gains for the graph and tau_M (the "
+                           "thesis's gains and a tuned triple, certified by sampled-data LMIs "
+                           "re-verified in numpy, the best checked by simulation), then "
+                           "Theorem 24's analytic region: Omega, P, Q, the constants of "
+                           "Appendix A and its recommended gains.")
     gains.add_argument("graphs", nargs="*", metavar="GRAPH",
                        help="graph file (JSON/YAML) or embedded example name; several graphs "
                        "form a switching set (default: thesis-fig-2.3)")
@@ -60,8 +86,21 @@ def get_parser():
                        help="how Omega is computed (default auto: optimised LMI for small "
                        "graphs, M-matrix closed form for large ones)")
     gains.add_argument("--json", action="store_true", help="print one JSON object")
-    gains.add_argument("--tune", action="store_true", help="also tune (theta, lambda, cbar) "
-                       "with the sampled-data certificates of 'synth tune' (slower)")
+    gains.add_argument("--analytic-only", action="store_true",
+                       help="Theorem 24 (or 29) alone: no certificates, no tuning, no "
+                       "simulation (about 1.5 s)")
+    gains.add_argument("--method", default="wirtinger", choices=NETWORK_METHODS,
+                       help="certificate method of the design card (default wirtinger)")
+    gains.add_argument("--budget", type=_positive_int, default=None, metavar="N",
+                       help="tuning candidates of the design card (default 24)")
+    gains.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
+                       help="stop tuning after S seconds, keeping the best certified "
+                       "candidate (default: no limit)")
+    gains.add_argument("--runs", type=nonnegative_int, default=None, metavar="N",
+                       help="simulation runs of the design card's check (default 8; 0 skips)")
+    gains.add_argument("--seed", type=nonnegative_int, default=0, metavar="N",
+                       help="seed of the simulation check (default 0)")
+    add_quiet(gains)
     gains.set_defaults(handler=_cmd_gains)
 
     cert = sub.add_parser("certify", help="certify given gains with a sampled-data LMI",
@@ -72,10 +111,11 @@ def get_parser():
     cert.add_argument("--theta", type=_positive_float, required=True)
     cert.add_argument("--lambda", dest="lam", type=_positive_float, required=True)
     cert.add_argument("--cbar", type=_positive_float, required=True)
-    cert.add_argument("--tau-M", dest="tau_M", type=_positive_float, required=True)
-    cert.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=0.0)
-    cert.add_argument("--method", default="wirtinger", choices=("jensen", "wirtinger",
-                                                                "looped"))
+    cert.add_argument("--tau-M", dest="tau_M", type=_positive_float, default=None,
+                      help="largest sampling interval (default: the example's own)")
+    cert.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
+                      help="smallest sampling interval (default: the example's own, else 0)")
+    cert.add_argument("--method", default="wirtinger", choices=NETWORK_METHODS)
     cert.add_argument("--max-tau-M", action="store_true",
                       help="also report the largest certified tau_M (bisection)")
     cert.add_argument("--decay", action="store_true",
@@ -85,18 +125,24 @@ def get_parser():
     cert.add_argument("--no-decompose", action="store_true",
                       help="certify the whole loop instead of its strongly connected blocks")
     cert.add_argument("--json", action="store_true")
+    add_quiet(cert)
     cert.set_defaults(handler=_cmd_certify)
 
     tune = sub.add_parser("tune", help="search (theta, lambda, cbar) maximising the certified "
                           "decay rate")
     tune.add_argument("graph", metavar="GRAPH")
-    tune.add_argument("--tau-M", dest="tau_M", type=_positive_float, required=True)
-    tune.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=0.0)
-    tune.add_argument("--method", default="wirtinger", choices=("jensen", "wirtinger",
-                                                                "looped"))
+    tune.add_argument("--tau-M", dest="tau_M", type=_positive_float, default=None,
+                      help="largest sampling interval (default: the example's own)")
+    tune.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
+                      help="smallest sampling interval (default: the example's own, else 0)")
+    tune.add_argument("--method", default="wirtinger", choices=NETWORK_METHODS)
     tune.add_argument("--budget", type=_positive_int, default=24,
                       help="gain triples to evaluate (default 24)")
+    tune.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
+                      help="start no candidate after S seconds; return the best certified one "
+                      "found so far (exit 3 if none)")
     tune.add_argument("--json", action="store_true")
+    add_quiet(tune)
     tune.set_defaults(handler=_cmd_tune)
 
     examples = sub.add_parser("examples", help="list the embedded examples, or print one")
@@ -117,61 +163,87 @@ def _resolve(specs):
 
 
 def _sampling(args, graphs):
-    examples = [ex for _, ex in graphs]
-    tau_M = args.tau_M
-    tau_m = args.tau_m
-    if tau_M is None:
-        known = {ex.tau_M for ex in examples if ex is not None}
-        if any(ex is None for ex in examples):
-            name = next(net.label for net, ex in graphs if ex is None)
-            raise InputError(f"--tau-M is required for graph file '{name}' (only embedded "
-                             "examples carry their own tau_M)")
-        if None in known:
-            name = next(ex.name for ex in examples if ex.tau_M is None)
-            raise InputError(f"the thesis gives no tau_M for example '{name}': pass --tau-M")
-        if len(known) != 1:
-            raise InputError(f"the examples have different tau_M ({sorted(known)}): pass --tau-M")
-        tau_M = known.pop()
-        if tau_m is None:
-            values = {ex.tau_m for ex in examples}
-            tau_m = values.pop() if len(values) == 1 and None not in values else 0.0
-    if tau_m is None:
-        tau_m = 0.0
-    return tau_m, tau_M
+    from .examples import resolve_sampling
+
+    return resolve_sampling(graphs, args.tau_M, args.tau_m)
 
 
 def _cmd_gains(args, out):
-    from .report import format_theorem24, format_theorem29
+    from .progress import progress_for
+    from .report import (
+        format_analytic_decay,
+        format_design_card,
+        format_theorem24,
+        format_theorem29,
+    )
 
     graphs = _resolve(args.graphs)
-    tau_m, tau_M = _sampling(args, graphs)
-    options = dict(tau_m=tau_m, delta0=args.delta0, dimension=args.dimension,
+    sampling = _sampling(args, graphs)
+    options = dict(tau_m=sampling.tau_m, delta0=args.delta0, dimension=args.dimension,
                    formulas=args.formulas, omega_method=args.omega_method)
-    if len(graphs) == 1:
-        from .theorem24 import theorem24
-
-        network, example = graphs[0]
-        result = theorem24(network, tau_M, **options)
-        text = None if args.json else format_theorem24(result, example)
-    else:
+    if len(graphs) > 1:
         from .theorem29 import theorem29
 
-        result = theorem29([net for net, _ in graphs], tau_M, **options)
-        text = None if args.json else format_theorem29(result)
-    tuned = None
-    if args.tune and len(graphs) == 1:
-        from .netcert import tune
+        result = theorem29([net for net, _ in graphs], sampling.tau_M, **options)
+        if args.json:
+            data = result.to_dict()
+            data["sampling"] = sampling.as_dict()
+            data["certified"] = None
+            data["certified_note"] = _SWITCHING_NOTE
+            out.write(dumps_json(data) + "\n")
+        else:
+            text = format_theorem29(result)
+            if not args.analytic_only:
+                text = f"Certified gains: {_SWITCHING_NOTE}\n\n" + text
+            out.write(text + "\n")
+        return 0
+    from .theorem24 import theorem24
 
-        tuned = tune(graphs[0][0], tau_M, tau_m)
+    network, example = graphs[0]
+    result = theorem24(network, sampling.tau_M, **options)
+    card = None
+    if not args.analytic_only:
+        from .design import DEFAULT_RUNS, DEFAULT_TUNE_BUDGET, design_card
+
+        with progress_for(args, "synth gains") as progress:
+            card = design_card(network, sampling, example, method=args.method,
+                               budget=args.budget or DEFAULT_TUNE_BUDGET,
+                               time_limit=args.time_limit,
+                               runs=DEFAULT_RUNS if args.runs is None else args.runs,
+                               seed=args.seed, analytic=result, progress=progress)
+    status = 0
+    if card is not None and (card.recommended is None or (
+            card.validation is not None and not card.validation["passed"])):
+        status = 3
     if args.json:
         data = result.to_dict()
-        if tuned is not None:
-            data["tuned"] = tuned.as_dict()
-        text = json.dumps(data, indent=2, allow_nan=False)
-    elif tuned is not None:
-        text += "\n\n" + _format_tune(tuned, tau_M)
+        data["sampling"] = sampling.as_dict()
+        if card is not None:
+            data["certified"] = card.certified_dict()
+            data["design"] = card.as_dict()
+        out.write(dumps_json(data) + "\n")
+        return status
+    if card is None:
+        out.write(format_theorem24(result, example) + "\n")
+        return status
+    alpha = alpha_note = None
+    if card.validation is not None and card.validation.get("alpha_2_23") is not None:
+        alpha = card.validation["alpha_2_23"]
+        alpha_note = (f"the {card.validation['runs']} initial states of the simulation check, "
+                      "at the gains recommended below")
+    else:
+        alpha_note = "no simulation check ran to evaluate it"
+    header = (f"Theorem 24 — the thesis's analytic guarantee, not a design (formula set "
+              f"'{result.formulas}')")
+    text = (format_design_card(card, result) + "\n\n" + "=" * 78 + "\n" + format_theorem24(
+        result, example, header=header,
+        guarantee_lines=format_analytic_decay(result, alpha, alpha_note)))
     out.write(text + "\n")
-    return 0
+    return status
+
+
+_SWITCHING_NOTE = ("the certificate engine covers one fixed topology; for a switching set only "
+                   "Theorem 29's analytic result is available")
 
 
 def _one_graph(spec):
@@ -182,20 +254,14 @@ def _one_graph(spec):
     from .theorem24 import check_network
 
     check_network(network)
-    return network
+    return network, graphs
 
 
-def _check_sampling(tau_m, tau_M):
-    from ._validate import sampling_bounds
-
-    return sampling_bounds(tau_m, tau_M)
-
-
-def _format_certificate(c):
+def _format_certificate(c, sampling):
     g = c.gains
     lines = [f"synth certify: theta = {g['theta']:g}, lambda = {g['lambda']:g}, cbar = "
-             f"{g['cbar']:g}, sampling intervals in [{c.tau_m:g}, {c.tau_M:g}] s, method "
-             f"{c.method}",
+             f"{g['cbar']:g}, method {c.method}",
+             f"  sampling: {sampling.describe()}",
              f"  {'CERTIFIED' if c.certified else 'NOT CERTIFIED'}: {c.status}"
              + (f" (verified margin {c.margin:.3g})" if c.margin is not None else "")]
     if c.decomposed:
@@ -208,46 +274,69 @@ def _format_certificate(c):
     if c.delta0 is not None:
         ub = "none certified" if c.ultimate_bound is None else f"{c.ultimate_bound:.4g}"
         lines.append(f"  ultimate bound on sum_i ||e_i|| for ||u0|| <= {c.delta0:g}: {ub}")
-    lines.append(f"  {c.solve_seconds:.2f} s")
     return "\n".join(lines)
 
 
 def _cmd_certify(args, out):
     from .netcert import certify_network
+    from .progress import progress_for
 
-    network = _one_graph(args.graph)
-    tau_m, tau_M = _check_sampling(args.tau_m, args.tau_M)
+    network, graphs = _one_graph(args.graph)
+    sampling = _sampling(args, graphs)
     if args.delta0 is not None and args.delta0 < 0:
         raise InputError(f"delta0 must be >= 0, got {args.delta0!r}")
-    cert = certify_network(network, args.theta, args.lam, args.cbar, tau_M, tau_m, args.method,
-                           decay=args.decay, max_tau=args.max_tau_M, delta0=args.delta0,
-                           decompose=not args.no_decompose)
+    with progress_for(args, "synth certify", unit="LMI") as progress:
+        cert = certify_network(network, args.theta, args.lam, args.cbar, sampling.tau_M,
+                               sampling.tau_m, args.method, decay=args.decay,
+                               max_tau=args.max_tau_M, delta0=args.delta0,
+                               decompose=not args.no_decompose, progress=progress)
+    if progress.enabled:
+        print(f"synth certify: {cert.solve_seconds:.2f} s", file=sys.stderr)
     if args.json:
-        out.write(json.dumps(cert.as_dict(), indent=2, allow_nan=False) + "\n")
+        data = _without_timings(cert.as_dict())
+        data["sampling"] = sampling.as_dict()
+        out.write(dumps_json(data) + "\n")
     else:
-        out.write(_format_certificate(cert) + "\n")
+        out.write(_format_certificate(cert, sampling) + "\n")
     return 0 if cert.certified else 3
 
 
-def _format_tune(t, tau_M):
+def _without_timings(d):
+    """A certificate's dict without its solver timings (result files hold results only, so
+    that identical runs write identical bytes; timings go to a terminal's stderr)."""
+    d.pop("solve_seconds", None)
+    for comp in d.get("components", []):
+        comp.pop("solve_seconds", None)
+    return d
+
+
+def _format_tune(t, sampling):
     g = t.gains
-    return (f"Tuned gains (synth tune, certified decay rate at tau_M = {tau_M:g} s)\n"
+    return (f"Tuned gains (synth tune, certified decay rate at tau_M = {sampling.tau_M:g} s)\n"
+            f"  sampling: {sampling.describe()}\n"
             f"  theta = {g['theta']:.4g}, lambda = {g['lambda']:.4g}, cbar = {g['cbar']:.4g}: "
             f"decay rate {t.decay_rate:.4g} 1/s ({t.certificate.method} certificate, "
-            f"margin {t.certificate.margin:.3g}); {len(t.evaluated)} candidates in "
-            f"{t.seconds:.1f} s")
+            f"margin {t.certificate.margin:.3g}); {len(t.evaluated)} candidates, stopped by "
+            f"{t.stopped}")
 
 
 def _cmd_tune(args, out):
     from .netcert import tune
+    from .progress import progress_for
 
-    network = _one_graph(args.graph)
-    tau_m, tau_M = _check_sampling(args.tau_m, args.tau_M)
-    result = tune(network, tau_M, tau_m, args.method, args.budget)
+    network, graphs = _one_graph(args.graph)
+    sampling = _sampling(args, graphs)
+    with progress_for(args, "synth tune", total=args.budget, unit="candidate") as progress:
+        result = tune(network, sampling.tau_M, sampling.tau_m, args.method, args.budget,
+                      time_limit=args.time_limit, progress=progress)
+    if progress.enabled:
+        print(f"synth tune: {result.seconds:.1f} s", file=sys.stderr)
     if args.json:
-        out.write(json.dumps(result.as_dict(), indent=2, allow_nan=False) + "\n")
+        data = result.as_dict(timings=False)
+        data["sampling"] = sampling.as_dict()
+        out.write(dumps_json(data) + "\n")
     else:
-        out.write(_format_tune(result, tau_M) + "\n")
+        out.write(_format_tune(result, sampling) + "\n")
     return 0
 
 
@@ -269,7 +358,7 @@ def _cmd_examples(args, out):
                      "thesis_gains": list(ex.gains)})
     sets = [{"name": k, "members": list(v)} for k, v in EXAMPLE_SETS.items()]
     if args.json:
-        out.write(json.dumps({"examples": rows, "sets": sets}, indent=2) + "\n")
+        out.write(dumps_json({"examples": rows, "sets": sets}) + "\n")
         return 0
     width = max(len(r["name"]) for r in rows)
     out.write(f"{'name':<{width}}  N  edges  tau_M   source / description\n")

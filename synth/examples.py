@@ -239,7 +239,7 @@ def resolve_sampling(graphs, tau_M=None, tau_m=None):
     InputError
         Naming the graph that lacks a τ_M, or the bounds that conflict.
     """
-    from ._validate import sampling_bounds
+    from ._validate import positive_number, sampling_bounds
 
     examples = [ex for _, ex in graphs]
     tau_M_source = "--tau-M"
@@ -265,7 +265,8 @@ def resolve_sampling(graphs, tau_M=None, tau_m=None):
             tau_m_source = _example_source(examples)
         else:
             tau_m, tau_m_source = 0.0, "default"
-    if tau_m_source != "--tau-m" and tau_M is not None and tau_m >= tau_M:
+    tau_M = positive_number(tau_M, "tau_M")
+    if tau_m_source != "--tau-m" and tau_m >= tau_M:
         raise InputError(f"tau_M = {tau_M:g} s is not above the example's tau_m = {tau_m:g} s: "
                          "pass --tau-m as well")
     tau_m, tau_M = sampling_bounds(tau_m, tau_M)

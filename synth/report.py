@@ -5,7 +5,8 @@ import numpy as np
 from .constants import CONSTANT_NAMES
 from .formulas import get_formula_set
 
-__all__ = ["format_theorem24", "format_theorem29", "format_number", "compare_thesis_gains"]
+__all__ = ["format_theorem24", "format_theorem29", "format_number", "compare_thesis_gains",
+           "format_design_card", "format_analytic_decay"]
 
 
 def format_number(x, digits=6):
@@ -140,11 +141,20 @@ def _difference_lines(result):
     return lines
 
 
-def format_theorem24(result, example=None):
-    """The report of ``synth gains`` for one graph."""
+def format_theorem24(result, example=None, header=None, guarantee_lines=()):
+    """The Theorem 24 report of ``synth gains`` for one graph.
+
+    Parameters
+    ----------
+    header : str, optional
+        First line (default: the ``--analytic-only`` title).
+    guarantee_lines : sequence of str
+        Extra lines after the guarantees of (2.23) (decay time, α; see
+        :func:`format_analytic_decay`).
+    """
     v = result.values
     f = result.formulas
-    out = [f"synth gains: Theorem 24 (fixed topology), formula set '{f}'", ""]
+    out = [header or f"synth gains: Theorem 24 (fixed topology), formula set '{f}'", ""]
     out += _graph_lines(result.network.summary())
     out.append(
         f"Sampling: tau_m = {format_number(result.tau_m)} s, tau_M = {format_number(result.tau_M)}"
@@ -179,6 +189,7 @@ def format_theorem24(result, example=None):
         f"  ultimate bound {get_formula_set(f)['ultimate_bound'].expression} = "
         f"{format_number(v['ultimate_bound'])}"
         + ("  (exponential consensus: delta0 = 0)" if result.delta0 == 0 else ""),
+        *guarantee_lines,
         _established_line(result),
     ]
     out += _difference_lines(result)
@@ -239,3 +250,98 @@ def format_theorem29(result):
     for note in result.notes:
         out.append(f"Note: {note}")
     return "\n".join(out)
+
+
+def _rate(x):
+    return "-" if x is None else f"{x:.4g} 1/s"
+
+
+def _tau(x):
+    return "-" if x is None else f"{x:.4g} s"
+
+
+def format_design_card(card, analytic=None):
+    """The first screen of ``synth gains``: certified usable gains, then the simulation check.
+
+    Parameters
+    ----------
+    card : synth.design.DesignCard
+    analytic : Theorem24Result, optional
+        Only for the line that points to Theorem 24's section below.
+    """
+    net = card.network.summary()
+    pinned = ", ".join(str(i) for i in net["pinned"])
+    s = card.sampling
+    out = [f"synth gains: certified gains for {net['name']} ({net['followers']} followers, "
+           f"{net['edges']} edges, leader -> {pinned})",
+           f"Sampling: {s.describe()}; every link sampled at its own instants, intervals in "
+           f"[tau_m, tau_M]",
+           "",
+           f"Certified gains (sampled-data LMI certificates, method {card.method}, as "
+           "'synth certify'; every LMI re-verified in numpy)"]
+    header = (f"  {'':<12} {'theta':>9} {'lambda':>9} {'cbar':>8}  {'at tau_M':<13} "
+              f"{'margin':>8}  {'decay rate':>12}  {'largest tau_M':>13}")
+    out.append(header)
+    for row in card.rows:
+        c = row.certificate
+        g = row.gains
+        label = "thesis" if row.role == "thesis" else "tuned"
+        if row is card.recommended:
+            label += " *"
+        verdict = "CERTIFIED" if c.certified else "not certified"
+        margin = "-" if c.margin is None else f"{c.margin:.2g}"
+        out.append(f"  {label:<12} {g['theta']:>9.4g} {g['lambda']:>9.4g} {g['cbar']:>8.4g}  "
+                   f"{verdict:<13} {margin:>8}  {_rate(c.decay_rate):>12}  "
+                   f"{_tau(c.tau_M_max):>13}")
+    if not card.rows:
+        out.append("  (no gain triple to certify: the example carries no thesis gains and the "
+                   "tuner found none)")
+    if card.tune is not None:
+        out.append(f"  tuned: pattern search over {len(card.tune.evaluated)} candidates "
+                   f"({card.tune.stopped}), maximising the certified decay rate ('synth tune')")
+    elif card.tune_error:
+        out.append(f"  tuner: {card.tune_error}")
+    if card.recommended is not None:
+        g = card.recommended.gains
+        out += ["", f"Recommended (*): theta = {g['theta']:.4g}, lambda = {g['lambda']:.4g}, "
+                    f"cbar = {g['cbar']:.4g} — certified decay rate "
+                    f"{_rate(card.recommended.certificate.decay_rate)} for every sampling "
+                    f"sequence with intervals up to {s.tau_M:g} s"]
+    else:
+        out += ["", "No certified gains: nothing on this card is guaranteed (exit status 3)"]
+    v = card.validation
+    out.append("")
+    if v is None:
+        out.append(f"Simulation check: {card.validation_note}")
+    else:
+        d = v["cascade_depth"]
+        out += [f"Simulation check of the recommended gains ({v['runs']} seeded asynchronous "
+                f"runs of {v['duration']:g} s, seed {v['seed']}; {v['initial_states']})",
+                f"  measured decay rate of sum ||e_i||: worst {_rate(v['worst_measured_rate'])},"
+                f" median {_rate(v['median_measured_rate'])}; certified "
+                f"{_rate(v['certified_rate'])}"]
+        if d > 1:
+            out.append(f"  the certificate is a cascade of depth {d}: it claims decay at the "
+                       f"certified rate up to a transient factor (1 + t)^{d - 1}; worst measured "
+                       f"rate with that factor removed: {_rate(v['worst_adjusted_rate'])}")
+        out.append(f"  {v['verdict']}")
+    return "\n".join(out)
+
+
+def format_analytic_decay(result, alpha=None, alpha_note=None):
+    """Lines stating Theorem 24's decay rate as a time in seconds and years, and α of (2.23)."""
+    from .design import decay_time
+
+    rate = result.values["decay_rate"]
+    lines = []
+    dt = decay_time(rate)
+    if dt is not None:
+        lines.append(f"  time constant 8/lambda = {dt[0]:.3g} s = {dt[1]:.3g} years: an "
+                     "analytic guarantee, not a design (use the certified gains above)")
+    if alpha is not None:
+        lines.append(f"  alpha (A.51) = {format_number(alpha, 4)} (largest over {alpha_note})")
+    else:
+        lines.append("  alpha (A.51) = (sqrt(V_c(0)) + eps^(3/2) theta^2 sqrt(V_o(0)) - k/sigma)"
+                     " / (lambda l1): it depends on the initial tracking and estimation errors"
+                     + (f" ({alpha_note})" if alpha_note else ""))
+    return lines

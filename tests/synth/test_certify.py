@@ -279,9 +279,13 @@ def test_cli_certify(capsys):
                  "--tau-M", "0.1", "--max-tau-M", "--decay", "--json"])
     d = json.loads(capsys.readouterr().out)
     assert code == 0
-    for key in ("certified", "method", "margin", "decay_rate", "tau_M_max", "solve_seconds"):
+    for key in ("certified", "method", "margin", "decay_rate", "tau_M_max", "sampling"):
         assert key in d
+    # result files hold results only: timings would make identical runs differ
+    assert "solve_seconds" not in d and all("solve_seconds" not in c for c in d["components"])
     assert d["certified"] and d["tau_M_max"] > 0.1 and d["decay_rate"] > 0
+    # one rule for the sampling bounds: the example's tau_m = 0.01 s when --tau-m is not given
+    assert d["sampling"]["tau_m"] == 0.01 and d["sampling"]["tau_m_source"].startswith("example")
     code = main(["certify", "thesis-fig-2.3", "--theta", "13", "--lambda", "1.2", "--cbar",
                  "1", "--tau-M", "5"])
     out = capsys.readouterr().out

@@ -211,10 +211,9 @@ def _cmd_gains(args, out):
                                time_limit=args.time_limit,
                                runs=DEFAULT_RUNS if args.runs is None else args.runs,
                                seed=args.seed, analytic=result, progress=progress)
-    status = 0
-    if card is not None and (card.recommended is None or (
-            card.validation is not None and not card.validation["passed"])):
-        status = 3
+    from .design import card_status
+
+    status = 0 if card is None else card_status(card)
     if args.json:
         data = result.to_dict()
         data["sampling"] = sampling.as_dict()

@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from .exceptions import CertificateError, InputError
 
 __all__ = ["DesignCard", "GainRow", "ValidationRequest", "design_card", "find_validator",
+           "card_status", "decay_time",
            "VALIDATOR_GROUP", "DEFAULT_TUNE_BUDGET", "DEFAULT_RUNS", "RATE_TOLERANCE",
            "SECONDS_PER_YEAR"]
 
@@ -276,6 +277,16 @@ def design_card(network, sampling, example=None, method="wirtinger",
         card.validation = validator(req)
     card.seconds = time.perf_counter() - start
     return card
+
+
+def card_status(card):
+    """Exit status of ``synth gains`` for a card: 0 when a certified triple is recommended and
+    its simulation check (if one ran) passed, 3 otherwise (not certified, or a failed run)."""
+    if card.recommended is None:
+        return 3
+    if card.validation is not None and not card.validation["passed"]:
+        return 3
+    return 0
 
 
 def decay_time(rate):

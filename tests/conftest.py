@@ -17,3 +17,49 @@ def fig23_result(fig23):
     """Theorem 24 on the default example, tau_M = 0.1 s, delta0 = 0.0625 (the thesis's bound
     on the sinusoidal leader input 0.0625 sin(0.25 t))."""
     return theorem24(fig23, 0.1, tau_m=0.01, delta0=0.0625)
+
+
+def _run_with_terminal_stderr(argv, timeout=600):
+    """Run ``argv`` with stderr on a pseudo-terminal (as a user at a terminal sees it).
+
+    Returns ``(returncode, stdout, stderr)``; stdout is a pipe, stderr what the terminal got.
+    """
+    import os
+    import pty
+    import select
+    import subprocess
+    import time
+
+    import fcntl
+    import struct
+    import termios
+
+    master, slave = pty.openpty()
+    # a real terminal has a size (a fresh pty is 0 x 0): 24 rows, 120 columns
+    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=slave, stdin=subprocess.DEVNULL)
+    os.close(slave)
+    chunks, deadline = [], time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        ready, _, _ = select.select([master], [], [], 0.1)
+        if ready:
+            try:
+                data = os.read(master, 65536)
+            except OSError:  # the child closed the terminal
+                break
+            if not data:
+                break
+            chunks.append(data)
+        elif proc.poll() is not None:
+            break
+    os.close(master)
+    out = proc.stdout.read().decode()
+    proc.stdout.close()
+    code = proc.wait(timeout=max(1.0, deadline - time.monotonic()))
+    return code, out, b"".join(chunks).decode(errors="replace")
+
+
+@pytest.fixture(scope="session")
+def run_on_terminal():
+    """A function ``run(argv, timeout=600) -> (returncode, stdout, terminal_stderr)``."""
+    return _run_with_terminal_stderr

@@ -58,7 +58,7 @@ class Progress:
 
             # leave=False: the line disappears when the work is done, the report follows
             self._bar = tqdm(total=total, desc=desc, unit=unit, file=stream, leave=False,
-                             dynamic_ncols=True, mininterval=0.1,
+                             dynamic_ncols=True, mininterval=0.1, monitor_interval=0,
                              disable=False, ascii=os.environ.get("TERM") == "dumb")
 
     def update(self, n=1, status=None):

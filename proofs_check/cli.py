@@ -1,21 +1,27 @@
 """Command-line interface ``proofs-check``.
 
-``proofs-check [--only REF] [--json] [--evidence DIR] [--examples N]``
+``proofs-check [--only REF] [--json] [--evidence DIR] [--examples N] [--quiet]``
 
 Runs the machine checks of the thesis's proofs (all, or those whose id or thesis reference
 matches REF, e.g. ``--only "(A.45)"`` or ``--only "Theorem 29"``) and prints a table: check id,
 thesis references, kind, status, worst ratio or residual, a one-line detail; then the errata
 the failing checks point to.  Exit status 0 when every check is verified or its failure is
-explained by a registered erratum; 1 otherwise; 2 for bad arguments.
+explained by a registered erratum; 1 otherwise; 2 for bad arguments (including an evidence
+folder that cannot be created or written, refused before any check runs); 130 / 143 after
+SIGINT / SIGTERM.  While the checks run, a progress line (the current check's id) is drawn on
+standard error when it is a terminal, unless ``--quiet``.
+
+With ``--json``, a non-finite ``value`` (an unbounded ratio) is written as the string
+``"inf"``, ``"-inf"`` or ``"nan"``: JSON has no such numbers.
 """
 
-import json
 import math
-import os
 import sys
 
-from synth.cliutil import Parser, positive_int
+from synth.cliutil import Parser, add_quiet, positive_int, run_main
 from synth.exceptions import EXIT_INPUT
+from synth.fileio import dumps_json
+from synth.progress import progress_for
 
 __all__ = ["get_parser", "main", "summarize"]
 
@@ -35,6 +41,7 @@ def get_parser():
     parser.add_argument("--examples", type=_count, default=200,
                         help="random instances per property-based check (default 200)")
     parser.add_argument("--seed", type=int, default=20201201, help="base seed")
+    add_quiet(parser)
     return parser
 
 
@@ -56,45 +63,52 @@ def _value(v):
     return f"{v:.4g}"
 
 
+def _json_value(v):
+    """A check's value for JSON: non-finite floats as strings (JSON has no inf or NaN)."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return str(v)
+    return v
+
+
 def main(argv=None):
     """Run ``proofs-check`` and return the exit status."""
     args = get_parser().parse_args(argv)
-    try:
-        from .context import Context
-        from .errata import consequences, errata_by_id
-        from .registry import run_checks, select
-
-        if not select(args.only):
-            print(f"proofs-check: error: no check matches {args.only!r}", file=sys.stderr)
-            return EXIT_INPUT
-        ctx = Context(evidence_dir=args.evidence, seed=args.seed, examples=args.examples)
-        checks = run_checks(args.only, ctx)
-        ok, unexplained = summarize(checks)
-        known = errata_by_id()
-        cited = {c.result.erratum for c in checks if c.result.erratum}
-        cons = consequences(ctx)
-        errata = [{"id": e.id, "refs": list(e.refs), "thesis": e.thesis,
-                   "corrected": e.corrected, "evidence": list(e.evidence),
-                   "severity": e.severity, "consequence": cons.get(e.id, "")}
-                  for e in known.values() if args.only is None or e.id in cited]
-        if args.json:
-            print(json.dumps({"checks": [c.as_dict() for c in checks], "errata": errata,
-                              "ok": ok}, indent=2, allow_nan=True))
-        else:
-            _table(checks, errata, unexplained)
-        return 0 if ok else 1
-    except KeyboardInterrupt:
-        print("proofs-check: interrupted", file=sys.stderr)
-        return 130
-    except Exception as exc:
-        if os.environ.get("SYNTH_DEBUG"):
-            raise
-        print(f"proofs-check: internal error: {type(exc).__name__}: {exc} "
-              "(set SYNTH_DEBUG=1 for a traceback)", file=sys.stderr)
-        return 1
+    return run_main("proofs-check", _run, args)
 
 
-def _table(checks, errata, unexplained):
+def _run(args, out):
+    from .context import Context, check_evidence_dir
+    from .errata import consequences, errata_by_id
+    from .registry import run_checks, select
+
+    selected = select(args.only)
+    if not selected:
+        print(f"proofs-check: error: no check matches {args.only!r}", file=sys.stderr)
+        return EXIT_INPUT
+    # refused up front (exit 2), not as "undecided" checks after the simulations
+    check_evidence_dir(args.evidence)
+    ctx = Context(evidence_dir=args.evidence, seed=args.seed, examples=args.examples)
+    with progress_for(args, "proofs-check", total=len(selected), unit="check") as progress:
+        checks = run_checks(args.only, ctx, progress=progress)
+    ok, unexplained = summarize(checks)
+    known = errata_by_id()
+    cited = {c.result.erratum for c in checks if c.result.erratum}
+    cons = consequences(ctx)
+    errata = [{"id": e.id, "refs": list(e.refs), "thesis": e.thesis,
+               "corrected": e.corrected, "evidence": list(e.evidence),
+               "severity": e.severity, "consequence": cons.get(e.id, "")}
+              for e in known.values() if args.only is None or e.id in cited]
+    if args.json:
+        entries = [c.as_dict() for c in checks]
+        for entry in entries:
+            entry["value"] = _json_value(entry["value"])
+        print(dumps_json({"checks": entries, "errata": errata, "ok": ok}), file=out)
+    else:
+        _table(checks, errata, unexplained, out)
+    return 0 if ok else 1
+
+
+def _table(checks, errata, unexplained, out):
     rows = [(c.id, " ".join(c.refs), c.kind, c.result.status, _value(c.result.value),
              (f"[{c.result.erratum}] " if c.result.erratum else "") + c.result.detail)
             for c in checks]
@@ -102,23 +116,23 @@ def _table(checks, errata, unexplained):
               for k in range(5)]
     widths[1] = min(widths[1], 36)
     head = ("check", "refs", "kind", "status", "value")
-    print("  ".join(h.ljust(w) for h, w in zip(head, widths)) + "  detail")
+    print("  ".join(h.ljust(w) for h, w in zip(head, widths)) + "  detail", file=out)
     for r in rows:
         refs = r[1] if len(r[1]) <= widths[1] else r[1][:widths[1] - 1] + "…"
         detail = r[5] if len(r[5]) <= 160 else r[5][:159] + "…"
         print("  ".join(x.ljust(w) for x, w in zip((r[0], refs, r[2], r[3], r[4]), widths))
-              + "  " + detail)
+              + "  " + detail, file=out)
     counts = {s: sum(c.result.status == s for c in checks) for s in ("verified", "refuted",
                                                                       "undecided")}
     print(f"\n{len(checks)} checks: {counts['verified']} verified, {counts['refuted']} refuted, "
-          f"{counts['undecided']} undecided; {len(errata)} errata")
+          f"{counts['undecided']} undecided; {len(errata)} errata", file=out)
     for e in errata:
-        print(f"  {e['id']} [{e['severity']}] {', '.join(e['refs'])}: {e['corrected']}")
-        print(f"      consequence: {e['consequence']}")
+        print(f"  {e['id']} [{e['severity']}] {', '.join(e['refs'])}: {e['corrected']}", file=out)
+        print(f"      consequence: {e['consequence']}", file=out)
     if unexplained:
-        print("\nNOT EXPLAINED by the errata registry:")
+        print("\nNOT EXPLAINED by the errata registry:", file=out)
         for c in unexplained:
-            print(f"  {c.id}: {c.result.status}: {c.result.detail}")
+            print(f"  {c.id}: {c.result.status}: {c.result.detail}", file=out)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -52,7 +52,8 @@ def _witness(expr, seed=0):
 
     e = expr
     y = sp.Dummy("y")
-    for func in {a.func for a in e.atoms(AppliedUndef)}:
+    # sorted: a set of sympy functions iterates in hash (PYTHONHASHSEED) order
+    for func in sorted({a.func for a in e.atoms(AppliedUndef)}, key=str):
         e = e.replace(func, sp.Lambda(y, sp.exp(y)))
     e = e.doit()
     rng = np.random.default_rng(seed)

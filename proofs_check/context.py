@@ -5,7 +5,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["Context", "DEFAULT_TAU_M", "DEFAULT_DELTA0"]
+__all__ = ["Context", "DEFAULT_TAU_M", "DEFAULT_DELTA0", "check_evidence_dir"]
 
 #: The default example's τ_M (Figure 2.3, §2.4.2).
 DEFAULT_TAU_M = 0.1
@@ -66,7 +66,40 @@ class Context:
         """Save arrays as ``<evidence_dir>/<name>.npz`` and return the path (or a note)."""
         if self.evidence_dir is None:
             return "(evidence not saved: no evidence directory)"
+        from synth.fileio import atomic_open
+
         self.evidence_dir.mkdir(parents=True, exist_ok=True)
         path = self.evidence_dir / f"{name}.npz"
-        np.savez_compressed(path, **arrays)
+        # atomically: an interrupted run leaves the previous file or none, never a torn .npz
+        with atomic_open(path, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
         return str(path)
+
+
+def check_evidence_dir(path):
+    """Refuse an evidence folder that cannot be created or written, before any check runs.
+
+    Creates ``path`` (and its parents) if needed, then writes and removes a probe file in it:
+    permissions, a read-only file system, or a regular file in the way all fail here, with a
+    message naming the folder, instead of as "undecided" checks after the simulations.
+
+    Raises
+    ------
+    synth.exceptions.InputError
+        When the folder cannot be created or written (exit status 2 on the command line).
+    """
+    import os
+    import tempfile
+
+    from synth.exceptions import InputError
+
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        fd, probe = tempfile.mkstemp(prefix=".probe-", dir=path)
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise InputError(f"--evidence {str(path)!r}: cannot create or write this folder "
+                         f"({reason})") from exc

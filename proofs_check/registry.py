@@ -127,14 +127,22 @@ def select(only=None):
     return [c for c in CHECKS.values() if _matches(c, only)]
 
 
-def run_checks(only=None, context=None):
-    """Run the selected checks and return them (each with its ``result``)."""
+def run_checks(only=None, context=None, progress=None):
+    """Run the selected checks and return them (each with its ``result``).
+
+    ``progress`` is a :class:`synth.progress.Progress` (or ``None`` for silence): it advances
+    by one per check and shows the id of the check being run.
+    """
     from .context import Context
 
     context = context or Context()
     selected = select(only)
     for chk in selected:
+        if progress is not None:
+            progress.status(chk.id)
         chk.run(context)
+        if progress is not None:
+            progress.update(1)
     return selected
 
 

@@ -12,8 +12,9 @@ that :mod:`synth` never imports :mod:`sim_validate`) and calls it with a
 * the verdict on the certificate's claim — ``||ξ(t)|| <= c (1 + t)^{d-1} e^{-αt} ||ξ(0)||`` for
   the certified rate α and the cascade depth ``d`` (:class:`synth.netcert.NetworkCertificate`):
   every run converges (final ``Σ||e_i||`` at most 10⁻³ of its peak, no divergence) and the
-  worst measured rate of ``Σ||e_i|| / (1 + t)^{d-1}`` is at least ``(1 - RATE_TOLERANCE) α``
-  (:data:`synth.design.RATE_TOLERANCE` states why 10 %).  The plain measured rate of
+  worst measured rate of ``Σ||e_i|| / (1 + t)^{d-1}`` is at least ``(1 - DECAY_RTOL) α`` —
+  the test of ``sim-validate validate`` (:func:`sim_validate.validate.decay_consistent`;
+  :data:`sim_validate.validate.DECAY_RTOL` states why 20 %).  The plain measured rate of
   ``Σ||e_i||`` is reported beside it: on a deep cascade of blocks with equal rates it is far
   below α over any window a simulation can reach (the transient ``t^{d-1}``), without
   contradicting the certificate;
@@ -25,15 +26,13 @@ import math
 
 import numpy as np
 
-from synth.design import RATE_TOLERANCE
-
 from .lyapunov import bound_2_23
 from .model import Gains
 from .result import estimate_decay_rate
 from .scenario import Scenario, random_initial_state
 from .signals import LeaderInput
 from .simulate import simulate
-from .validate import run_seeds
+from .validate import DECAY_RTOL, decay_consistent, run_seeds
 
 __all__ = ["validate_design", "run_duration", "INITIAL_STATES"]
 
@@ -115,21 +114,22 @@ def validate_design(request):
     known = None not in measured and None not in adjusted
     worst = min(measured) if known else None
     worst_adjusted = min(adjusted) if known else None
-    threshold = (1.0 - RATE_TOLERANCE) * request.certified_rate
+    threshold = (1.0 - DECAY_RTOL) * request.certified_rate
     converged = sum(r["converged"] for r in runs)
-    passed = converged == len(runs) and known and worst_adjusted >= threshold
+    consistent = decay_consistent(request.certified_rate, worst_adjusted) if known else None
+    passed = converged == len(runs) and bool(consistent)
     d = request.cascade_depth
     measure = "rate" if d == 1 else f"rate of sum ||e_i|| / (1 + t)^{d - 1}"
     if converged < len(runs):
         verdict = f"FAIL: {len(runs) - converged} of {len(runs)} runs did not converge"
     elif not known:
         verdict = "FAIL: a run's decay rate could not be estimated"
-    elif worst_adjusted < threshold:
+    elif not consistent:
         verdict = (f"FAIL: worst measured {measure} {worst_adjusted:.4g} 1/s is below "
-                   f"{1 - RATE_TOLERANCE:g} x the certified {request.certified_rate:.4g} 1/s")
+                   f"{1 - DECAY_RTOL:g} x the certified {request.certified_rate:.4g} 1/s")
     else:
         verdict = (f"PASS: all {len(runs)} runs converge and the worst measured {measure} "
-                   f"{worst_adjusted:.4g} 1/s is at least {1 - RATE_TOLERANCE:g} x the certified "
+                   f"{worst_adjusted:.4g} 1/s is at least {1 - DECAY_RTOL:g} x the certified "
                    f"{request.certified_rate:.4g} 1/s")
     alpha = None
     if request.analytic is not None and request.analytic_gains is not None:

@@ -15,6 +15,9 @@ Every figure is a :class:`matplotlib.figure.Figure` drawn on its own
 global backend alone and leak no figures (a figure is freed when the function returns).
 Matplotlib is imported inside the functions, so importing this module is cheap.
 
+Every PNG is written atomically (:func:`synth.fileio.atomic_open`): an interrupted run leaves
+no truncated figure.
+
 Robustness: NaN (inactive links under switching, diverged runs) and ±inf are drawn as gaps;
 values ``<= LOG_FLOOR`` on logarithmic axes (exact zeros) are clipped and drawn one decade
 below the smallest other value, never lower than :data:`LOG_FLOOR`, with a note; long runs
@@ -47,6 +50,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
+
+from synth.fileio import atomic_open
 
 if TYPE_CHECKING:
     from .result import SimulationResult
@@ -123,10 +128,16 @@ def _side_legend(fig, handles, labels, **kwargs):
 
 
 def _save(fig, path, dpi):
-    """Write ``fig`` as a PNG file and release its artists."""
+    """Write ``fig`` as a PNG file, atomically, and release its artists.
+
+    The PNG goes into a temporary file beside ``path`` that replaces ``path`` only once
+    complete (:func:`synth.fileio.atomic_open`): an error or a signal while drawing leaves no
+    file, or the old one, and no temporary file.
+    """
     path = Path(path)
     try:
-        fig.savefig(path, dpi=dpi, format="png")
+        with atomic_open(path, "wb") as fh:
+            fig.savefig(fh, dpi=dpi, format="png")
     finally:
         fig.clear()
     return path

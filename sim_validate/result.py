@@ -6,7 +6,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["SimulationResult", "estimate_decay_rate"]
+from synth.fileio import atomic_open
+
+__all__ = ["SimulationResult", "RateEstimate", "estimate_decay_rate", "estimate_rates",
+           "VIOLATIONS_SHOWN"]
+
+#: Packet-loss violations listed (earliest first) in :meth:`SimulationResult.summary`.
+VIOLATIONS_SHOWN = 5
 
 
 def estimate_decay_rate(t, error):
@@ -39,6 +45,92 @@ def estimate_decay_rate(t, error):
         return math.nan
     slope = np.polyfit(t[start:stop], np.log(e[start:stop]), 1)[0]
     return float(-slope)
+
+
+@dataclass(frozen=True)
+class RateEstimate:
+    """Exponential rate of an error signal: a decay rate, or a growth rate, or neither.
+
+    Attributes
+    ----------
+    decay_rate : float or None
+        ``> 0`` when the error decays (see :func:`estimate_rates`), else None.
+    growth_rate : float or None
+        ``> 0`` when the error grows (a diverging run), else None.
+    reason : str
+        Why ``decay_rate`` is None ("" when it is defined).
+    """
+
+    decay_rate: float | None
+    growth_rate: float | None
+    reason: str = ""
+
+    def as_dict(self):
+        """``decay_rate``, ``decay_rate_reason`` (None when defined) and ``growth_rate``."""
+        return {"decay_rate": self.decay_rate, "decay_rate_reason": self.reason or None,
+                "growth_rate": self.growth_rate}
+
+
+def _log_slope(t, e):
+    return float(np.polyfit(t, np.log(e), 1)[0])
+
+
+def estimate_rates(t, error):
+    """Estimate the exponential decay rate, or the growth rate, of a positive error signal.
+
+    Decay: the rate of :func:`estimate_decay_rate` (the negative slope of a least-squares line
+    through ``log(error)`` from the first instant below ``1/e`` of the maximum to the floor).
+    Growth: when the error never falls below ``1/e`` of its maximum after reaching it and the
+    maximum is at least ``e`` times the smallest value before it, the slope of the line through
+    ``log(error)`` from that smallest value to the maximum (``> 0``) -- a diverging run.
+
+    Never returns NaN: an undefined rate is None with the reason.
+
+    Parameters
+    ----------
+    t, error : array_like, shape (K,)
+        Instants and error values (non-finite and non-positive values are ignored).
+
+    Returns
+    -------
+    RateEstimate
+
+    Examples
+    --------
+    >>> t = np.linspace(0.0, 10.0, 101)
+    >>> est = estimate_rates(t, np.exp(0.5 * t))
+    >>> est.decay_rate is None and bool(np.isclose(est.growth_rate, 0.5))
+    True
+    >>> bool(np.isclose(estimate_rates(t, np.exp(-0.5 * t) + 1e-12).decay_rate, 0.5))
+    True
+    """
+    t = np.asarray(t, dtype=float)
+    e = np.asarray(error, dtype=float)
+    good = np.isfinite(e) & (e > 0)
+    t, e = t[good], e[good]
+    if e.size < 3:
+        return RateEstimate(None, None, f"only {e.size} positive finite output instant"
+                            f"{'' if e.size == 1 else 's'} (fewer than 3)")
+    peak_index = int(np.argmax(e))
+    peak = e[peak_index]
+    after = np.flatnonzero((np.arange(e.size) > peak_index) & (e < peak / math.e))
+    if after.size == 0:
+        low = int(np.argmin(e[:peak_index + 1]))
+        if peak >= math.e * e[low] and peak_index - low >= 2:
+            growth = _log_slope(t[low:peak_index + 1], e[low:peak_index + 1])
+            if growth > 0:
+                return RateEstimate(None, growth, f"the error grows (growth rate {growth:.4g}"
+                                    " 1/s)")
+        return RateEstimate(None, None, "the error does not fall below 1/e of its maximum "
+                            "within the run")
+    rate = estimate_decay_rate(t, e)
+    if not math.isfinite(rate):
+        return RateEstimate(None, None, "fewer than 3 output instants between 1/e of the "
+                            "maximum and the floor (output_dt too coarse for the run)")
+    if rate <= 0:
+        return RateEstimate(None, -rate if rate < 0 else None,
+                            "the error does not decay over the fitted window")
+    return RateEstimate(rate, None)
 
 
 @dataclass
@@ -127,8 +219,30 @@ class SimulationResult:
         """Estimated decay rate of ``Σ ||e_i||`` (see :func:`estimate_decay_rate`)."""
         return estimate_decay_rate(self.t, self.total_tracking_error())
 
+    def rates(self):
+        """Decay or growth rate of ``Σ ||e_i||``, never NaN (see :func:`estimate_rates`)."""
+        return estimate_rates(self.t, self.total_tracking_error())
+
+    def first_violations(self, count=VIOLATIONS_SHOWN):
+        """The earliest ``count`` packet-loss violations as JSON-ready dicts.
+
+        Each is ``{"link": [i, j], "t": start, "interval": end - start}``: the observer of link
+        ``(i, j)`` received nothing for ``interval >= tau_M`` seconds after ``t`` (Remark 23).
+        """
+        rows = sorted(self.packet_loss_violations, key=lambda v: (v[1], tuple(v[0])))
+        return [{"link": [int(x) for x in link], "t": float(start),
+                 "interval": float(end - start)} for link, start, end in rows[:count]]
+
     def summary(self):
-        """A JSON-ready summary of the run."""
+        """A JSON-ready summary of the run, free of NaN and infinity.
+
+        ``decay_rate`` is None when undefined, with ``decay_rate_reason``; ``growth_rate`` is
+        ``> 0`` for a growing (diverging) run (:meth:`rates`).  ``packet_loss_violations`` is
+        the count of intervals ``>= tau_M`` without a sample, ``packet_loss_violations_first``
+        the earliest :data:`VIOLATIONS_SHOWN` of them (:meth:`first_violations`).  ``seconds``
+        is the wall-clock time of :func:`~sim_validate.simulate.simulate` (the only entry that
+        differs between identical runs).
+        """
         e = self.tracking_errors()
         total = e.sum(axis=1)
         est = self.estimation_errors()
@@ -151,20 +265,32 @@ class SimulationResult:
             "final_velocity_error": float(self.tracking_errors("velocity")[-1].max()),
             "final_estimation_error": est_final,
             "max_estimation_error": est_max,
-            "decay_rate": self.decay_rate(),
+            **self.rates().as_dict(),
             "packet_loss_violations": len(self.packet_loss_violations),
+            "packet_loss_violations_first": self.first_violations(),
             "seconds": self.seconds,
         }
 
     def write_trajectory_csv(self, path):
-        """Write ``t,agent,r1..rm,v1..vm`` rows (agent 0 = leader) at the output instants."""
+        """Write ``t,agent,r1..rm,v1..vm`` rows (agent 0 = leader) at the output instants.
+
+        ``path`` is a file name, written atomically (:func:`synth.fileio.atomic_open`: an
+        interrupted write leaves no file, or the old one), or an open text file (opened with
+        ``newline=""``), which is written and left open.
+        """
+        if hasattr(path, "write"):
+            self._write_trajectory_rows(path)
+            return
+        with atomic_open(path, "w", newline="") as fh:
+            self._write_trajectory_rows(fh)
+
+    def _write_trajectory_rows(self, fh):
         m = self.m
         header = ["t", "agent"] + [f"r{c + 1}" for c in range(m)] + [f"v{c + 1}" for c in range(m)]
-        with open(path, "w", newline="", encoding="utf-8") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(header)
-            for k, tk in enumerate(self.t):
-                for a in range(self.N + 1):
-                    writer.writerow([repr(float(tk)), a]
-                                    + [repr(float(x)) for x in self.r[k, a]]
-                                    + [repr(float(x)) for x in self.v[k, a]])
+        writer = csv.writer(fh)
+        writer.writerow(header)
+        for k, tk in enumerate(self.t):
+            for a in range(self.N + 1):
+                writer.writerow([repr(float(tk)), a]
+                                + [repr(float(x)) for x in self.r[k, a]]
+                                + [repr(float(x)) for x in self.v[k, a]])

@@ -1256,10 +1256,17 @@ class RobotResult:
 
     def write_trajectory_csv(self, path: str | os.PathLike) -> None:
         """Write ``t,agent,x,y,heading,speed,turn_rate`` rows (agent 0 = leader) at the output
-        instants (SI units, radians)."""
+        instants (SI units, radians).
+
+        ``path`` is a file name, written atomically (:func:`synth.fileio.atomic_open`: an
+        interrupted write leaves no file, or the old one), or an open text file (opened with
+        ``newline=""``), which is written and left open.
+        """
         import csv
 
-        with open(path, "w", newline="", encoding="utf-8") as fh:
+        from synth.fileio import atomic_open
+
+        def rows(fh):
             writer = csv.writer(fh)
             writer.writerow(["t", "agent", "x", "y", "heading", "speed", "turn_rate"])
             for k, tk in enumerate(self.t):
@@ -1269,6 +1276,12 @@ class RobotResult:
                                      repr(float(self.headings[k, a])),
                                      repr(float(self.speeds[k, a])),
                                      repr(float(self.turn_rates[k, a]))])
+
+        if hasattr(path, "write"):
+            rows(path)
+            return
+        with atomic_open(path, "w", newline="") as fh:
+            rows(fh)
 
     def summary(self) -> dict:
         """A JSON-ready summary of the run."""

@@ -45,7 +45,9 @@ Keys
     distances.  Assumption 40 (initial distances and desired-formation distances above R,
     checked by :func:`synth.collision.check_assumption_40`) must hold unless ``force: true``,
     which runs anyway and flags the run (``scenario.collision.assumption_40``).
-``duration``, ``output_dt``, ``dimension`` (m; default: the length of ``r0``, else 1).
+``duration``, ``output_dt`` (``0 < output_dt <= duration``), ``dimension`` (m; default: the
+    common length of ``leader.r0``, ``leader.v0`` and the rows of ``initial.r``/``v``, else 1;
+    when they disagree, the error names the key that differs).
 """
 
 from dataclasses import dataclass, field, replace
@@ -140,6 +142,9 @@ class Scenario:
                             ("output_dt", self.output_dt)):
             if not np.isfinite(value) or value <= 0:
                 raise ScenarioError(f"{name} must be finite and > 0, got {value!r}")
+        if self.output_dt > self.duration:
+            raise ScenarioError(f"output_dt = {self.output_dt!r} s is longer than the duration = "
+                                f"{self.duration!r} s (need output_dt <= duration)")
         if not np.isfinite(self.tau_m) or not 0 <= self.tau_m < self.tau_M:
             raise ScenarioError(f"need 0 <= tau_m < tau_M, got tau_m = {self.tau_m!r}, "
                                 f"tau_M = {self.tau_M!r}")
@@ -278,16 +283,15 @@ def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
     # leader
     lead = _section(data, "leader", where, {"r0", "v0", "input"})
     dim = data.get("dimension")
-    m = _int(dim, "dimension", where) if dim is not None else (
-        len(lead["r0"]) if isinstance(lead.get("r0"), list) else 1)
+    m = _int(dim, "dimension", where) if dim is not None else _inferred_dimension(
+        lead, _section(data, "initial", where, _INITIAL_KEYS), where)
     if m < 1:
         raise ScenarioError(f"{where}dimension must be >= 1")
     r0 = _vec(lead.get("r0", [0.0] * m), m, "leader.r0", where)
     v0 = _vec(lead.get("v0", [0.0] * m), m, "leader.v0", where)
     leader_input = _leader_input(lead.get("input", {"kind": "zero"}), m, where)
     # initial state
-    init = _section(data, "initial", where, {"seed", "r", "v", "r_hat", "v_hat", "spread",
-                                             "velocity_spread"})
+    init = _section(data, "initial", where, _INITIAL_KEYS)
     if "r" in init or "v" in init:
         if not ("r" in init and "v" in init):
             raise ScenarioError(f"{where}initial: give both 'r' and 'v'")
@@ -347,6 +351,50 @@ def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
                         str(data.get("description", "")), thesis, collision)
     except ScenarioError as exc:
         raise ScenarioError(f"{where}{exc}") from None
+
+
+_INITIAL_KEYS = {"seed", "r", "v", "r_hat", "v_hat", "spread", "velocity_spread"}
+
+
+def _inferred_dimension(lead, init, where):
+    """The dimension m when the file does not give ``dimension``: the common length of
+    ``leader.r0``, ``leader.v0`` and the rows of ``initial.r`` / ``initial.v`` (1 when none is
+    a list).  When they disagree, the error names the key(s) at fault: those whose length
+    differs from the most common one (on a tie, every key with its length)."""
+    lengths = {}
+    for key, value in (("leader.r0", lead.get("r0")), ("leader.v0", lead.get("v0"))):
+        if isinstance(value, list):
+            lengths[key] = len(value)
+    for key in ("r", "v"):
+        rows = init.get(key)
+        if isinstance(rows, list) and rows and isinstance(rows[0], list):
+            lengths[f"initial.{key} rows"] = len(rows[0])
+    if not lengths:
+        return 1
+    counts = {}
+    for n in lengths.values():
+        counts[n] = counts.get(n, 0) + 1
+    if len(counts) == 1:
+        return next(iter(counts))
+    best = max(counts.values())
+    common = [n for n, c in counts.items() if c == best]
+
+    def has(n):
+        return f"{n} component{'' if n == 1 else 's'}"
+
+    if len(common) == 1:
+        m = common[0]
+        agree = [key for key, n in lengths.items() if n == m]
+        wrong = "; ".join(f"{key} has {has(n)}" for key, n in lengths.items() if n != m)
+        raise ScenarioError(f"{where}{wrong}, but {', '.join(agree)} "
+                            f"{'has' if len(agree) == 1 else 'have'} {has(m)} (the dimension m "
+                            "is inferred from these vectors; make them agree or set "
+                            "'dimension')")
+    first, *rest = lengths.items()
+    raise ScenarioError(f"{where}{first[0]} has {has(first[1])} but "
+                        + ", ".join(f"{key} has {has(n)}" for key, n in rest)
+                        + " (the dimension m is inferred from these vectors; make them agree "
+                        "or set 'dimension')")
 
 
 def _section(data, key, where, allowed, required=False):

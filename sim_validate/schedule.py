@@ -445,7 +445,9 @@ class Schedule:
         Rows are sorted by (receiver, sender, time); times are written with ``repr``, the
         shortest decimal that reads back to the same float, so :func:`read_schedule_csv` returns
         bit-identical arrays for any schedule whose times strictly increase per link.  Links
-        without samples and the horizon are not stored.
+        without samples and the horizon are not stored.  The file is written atomically
+        (:func:`synth.fileio.atomic_write_text`): an interrupted write leaves no file, or the
+        old one.
 
         Raises
         ------
@@ -458,8 +460,10 @@ class Schedule:
             values = np.sort(self._times[link]).tolist()
             if values:
                 parts.extend((prefix, f"\n{prefix}".join(map(repr, values)), "\n"))
+        from synth.fileio import atomic_write_text
+
         try:
-            Path(path).write_text("".join(parts), encoding="utf-8")
+            atomic_write_text(Path(path), "".join(parts))
         except OSError as exc:
             reason = exc.strerror or exc
             raise ScheduleError(f"{path}: cannot write the schedule: {reason}") from None

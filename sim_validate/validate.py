@@ -4,32 +4,86 @@ Run ``k`` (``k = 0..runs-1``) uses the sampling seed ``seed + k`` (a random sche
 independent and uniform in (τ_m, τ_M)) and the initial-state seed ``seed + 1_000_003 + k``
 (positions uniform in [-10, 10], velocities in [-1, 1], observers at zero), so a failing run is
 reproduced by ``sim-validate run`` with the same seeds and the statistics do not depend on the
-number of worker processes.
+number of worker processes (the results are sorted by run index; no timing enters them).
 
 A run *passes* when it does not diverge and its final total tracking error ``Σ ||e_i||`` is at
 most ``tolerance`` times its maximum (default 1e-3).  With a leader input the error does not
-vanish (practical consensus); use ``tolerance`` accordingly.  When the gains are inside the
-region Theorem 24 certifies, the bound (2.23) is checked on every run as well.
+vanish (practical consensus); use ``tolerance`` accordingly.
+
+Two different certificates can be compared with the runs, and they answer different questions:
+
+* :func:`certificate_summary` — the toolkit's certificate engine
+  (:func:`synth.netcert.certify_network`: sampled-data LMIs, every solution re-verified in
+  numpy).  When it certifies, every schedule with intervals in (τ_m, τ_M] gives
+  ``||ξ(t)|| <= c e^{-α t} ||ξ(0)||`` with the certified decay rate α; :func:`decay_consistent`
+  compares α with the worst decay rate the runs measure.
+* :func:`theorem24_region` — whether the gains lie inside the region (2.20)–(2.22) of
+  Theorem 24 with this graph's constants.  Only there does Theorem 24 claim the bound (2.23),
+  which :func:`validate` then checks on every run.  The region is far more conservative than
+  the engine: gains the engine certifies are usually outside it.
+
+Worker processes (``jobs > 1``) ignore SIGINT (Ctrl-C reaches the whole process group; the
+parent handles it), restore the default SIGTERM action, and on Linux ask the kernel to SIGKILL
+them when the parent dies (``PR_SET_PDEATHSIG``), so even a SIGKILLed parent leaves no orphan.
+On any exception in the parent — ``KeyboardInterrupt`` and :class:`synth.cliutil.Terminated`
+included — the workers are terminated and joined before the exception propagates.
 """
 
 import math
+import multiprocessing
 import os
+import pickle
+import signal
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
+from multiprocessing.connection import wait
 
 import numpy as np
 
 from .model import Gains
+from .result import estimate_decay_rate
 from .scenario import Scenario, random_initial_state
 from .signals import LeaderInput
 from .simulate import simulate
 
-__all__ = ["ValidationReport", "validate", "run_seeds", "INITIAL_SEED_OFFSET"]
+__all__ = ["ValidationReport", "validate", "run_seeds", "INITIAL_SEED_OFFSET",
+           "certificate_summary", "theorem24_region", "decay_consistent", "DECAY_RTOL",
+           "CERTIFICATE_ENGINE"]
 
 #: Offset between the sampling seed and the initial-state seed of a run.
 INITIAL_SEED_OFFSET = 1_000_003
+
+#: Relative tolerance of :func:`decay_consistent` (measured worst rate >= (1 - DECAY_RTOL) x
+#: certified rate).  The measured rate of a run is the least-squares slope of
+#: ``log Σ ||e_i||`` over a finite window (:func:`sim_validate.result.estimate_decay_rate`),
+#: not the asymptotic rate the certificate bounds, and two effects move it:
+#:
+#: * faster modes still present when the window opens (at 1/e of the peak) raise it.  Where
+#:   the exact rate is known — thesis-fig-2.3, synchronous periodic sampling, exact rate
+#:   ``-log ρ(Φ(h))/h`` — 30 runs each of 20 s gave +5 … +32 % for (13, 1.2, 1) (exact 0.615
+#:   1/s; h = 0.02, 0.05, 0.1 s) and +16 … +49 % for (8, 0.8, 1) (exact 0.406 1/s), half that
+#:   over 40 s; never below the exact rate;
+#: * a polynomial factor ``t^k e^{-αt}`` (repeated eigenvalues: the chains of a directed
+#:   acyclic graph) and the ripple between sampling instants lower it: a deviation δ of the
+#:   log-error from a straight line moves a least-squares slope over a window of length T by
+#:   up to ``3δ/T`` (uniform grid), e.g. 0.1 1/s for δ = 0.5 over the ~15 s window of a
+#:   default 20 s run — 16 % of the certified 0.613 1/s of (13, 1.2, 1).
+#:
+#: 20 % allows for the second effect on runs of the default length.  The first effect favours
+#: the check, so "consistent" is weak evidence and "inconsistent" (a worst measured rate more
+#: than 20 % below the certified one) strong evidence against the certificate.
+#:
+#: For a block-triangular certificate of cascade depth ``d`` (:class:`synth.netcert.
+#: NetworkCertificate`) the claim itself carries a factor ``(1 + t)^{d-1}``: blocks with equal
+#: rates along a chain.  On Figure 2.3 (d = 7) it lowers the slope of a 12 s run from the
+#: certified 1.16 1/s to 0.73 1/s for the tuned gains of ``synth gains``.  The comparison is
+#: therefore made on ``Σ ||e_i|| / (1 + t)^{d-1}`` (``adjusted_rate``): the same test for
+#: ``sim-validate validate`` and the design card of ``synth gains``.
+DECAY_RTOL = 0.2
+
+#: What :func:`certificate_summary` reports as the engine.
+CERTIFICATE_ENGINE = "sampled-data LMI"
 
 _TEMPLATE = None
 
@@ -41,35 +95,54 @@ class ValidationReport:
     Attributes
     ----------
     runs, passed : int
-    worst_final_error : float
-        Largest final ``Σ ||e_i||`` over the runs.
-    worst_decay_rate : float
-        Smallest estimated decay rate over the runs.
+    worst_final_error : float or None
+        Largest final ``Σ ||e_i||`` over the runs (None when no run has a finite one).
+    worst_decay_rate, median_decay_rate : float or None
+        Smallest and median estimated decay rate over the runs with a finite estimate; None
+        when no run has one (see :attr:`decay_rate_note`).
     failures : list of dict
         ``{"run", "sampling_seed", "initial_seed", "final_error", "diverged_at"}`` per failure.
     bound : dict or None
-        Worst ratio observed/claimed of (2.23) when the gains are certified, else None.
+        Worst ratio observed/claimed of (2.23) when the gains are inside Theorem 24's region,
+        else None.
     per_run : list of dict
     seconds : float
+        Wall-clock time of the runs (not part of :meth:`as_dict`: the result of a seeded
+        validation is reproducible byte for byte).
+    jobs : int
+        Processes used (not part of :meth:`as_dict` either: the results do not depend on it).
+    decay_rate_note : str or None
+        Why the decay rates are None, or how many runs had no estimate.
+    worst_adjusted_rate : float or None
+        Smallest decay rate of ``Σ ||e_i|| / (1 + t)^{d-1}`` (``d`` the ``cascade_depth``
+        given to :func:`validate`; the plain rate for ``d = 1``), the rate compared with a
+        certified one (see :data:`DECAY_RTOL`).
     """
 
     runs: int
     passed: int
-    worst_final_error: float
-    worst_decay_rate: float
-    median_decay_rate: float
+    worst_final_error: float | None
+    worst_decay_rate: float | None
+    median_decay_rate: float | None
     failures: list
     bound: dict | None
     per_run: list = field(repr=False, default_factory=list)
     seconds: float = 0.0
     jobs: int = 1
+    decay_rate_note: str | None = None
+    worst_adjusted_rate: float | None = None
 
     def as_dict(self):
-        return {"runs": self.runs, "passed": self.passed, "failed": self.runs - self.passed,
-                "worst_final_error": self.worst_final_error,
-                "worst_decay_rate": self.worst_decay_rate,
-                "median_decay_rate": self.median_decay_rate, "failures": self.failures,
-                "bound_2_23": self.bound, "seconds": self.seconds, "jobs": self.jobs}
+        """The JSON form: deterministic for a seeded validation (no timing, no job count)."""
+        d = {"runs": self.runs, "passed": self.passed, "failed": self.runs - self.passed,
+             "worst_final_error": self.worst_final_error,
+             "worst_decay_rate": self.worst_decay_rate,
+             "median_decay_rate": self.median_decay_rate,
+             "worst_adjusted_rate": self.worst_adjusted_rate, "failures": self.failures,
+             "bound_2_23": self.bound}
+        if self.decay_rate_note is not None:
+            d["decay_rate_note"] = self.decay_rate_note
+        return d
 
 
 def run_seeds(seed, k):
@@ -94,9 +167,12 @@ def _one(k):
     final = float(total[-1]) if total.size else math.nan
     peak = float(np.nanmax(total)) if total.size else math.nan
     ok = (not res.diverged) and np.isfinite(final) and final <= t["tolerance"] * peak
+    degree = t.get("cascade_depth", 1) - 1
+    adjusted = (estimate_decay_rate(res.t, total / (1.0 + res.t) ** degree) if degree > 0
+                else res.decay_rate())
     out = {"run": k, "sampling_seed": sampling_seed, "initial_seed": initial_seed,
            "final_error": final, "max_error": peak, "decay_rate": res.decay_rate(),
-           "diverged_at": res.diverged_at, "passed": bool(ok)}
+           "adjusted_rate": adjusted, "diverged_at": res.diverged_at, "passed": bool(ok)}
     if t["bound"] is not None and not res.diverged:
         from .lyapunov import bound_2_23
 
@@ -104,19 +180,128 @@ def _one(k):
     return out
 
 
-def _progress(done, total, start, stream):
-    width = 30
-    filled = int(width * done / total)
-    rate = done / max(time.perf_counter() - start, 1e-9)
-    eta = (total - done) / rate if rate > 0 else 0.0
-    stream.write(f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} runs, "
-                 f"ETA {eta:5.1f} s")
-    stream.flush()
+def _worker_signals(parent_pid):
+    """Signal set-up of a worker process (see the module docstring)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (a fork copies it)
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1 (linux/prctl.h)
+        except (OSError, AttributeError):  # no prctl: the parent's finally still cleans up
+            pass
+        if os.getppid() != parent_pid:  # the parent died before prctl took effect
+            os._exit(1)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, _BLOCKED)
+
+
+#: Signals blocked in the parent while it starts the workers, so that none arrives in a worker
+#: before :func:`_worker_signals` has installed its handlers (the workers unblock them).
+_BLOCKED = {signal.SIGINT, signal.SIGTERM}
+
+
+def _worker_main(template, parent_pid, counter, runs, conn):
+    """A worker process: take the next run index from ``counter`` until ``runs`` are taken;
+    send ``("ok", k, result)`` or ``("error", k, exception)`` through ``conn``."""
+    _worker_signals(parent_pid)
+    _init_worker(template)
+    try:
+        while True:
+            with counter.get_lock():
+                k = counter.value
+                if k >= runs:
+                    break
+                counter.value = k + 1
+            try:
+                out = _one(k)
+            except Exception as exc:
+                try:
+                    pickle.dumps(exc)
+                except Exception:
+                    exc = RuntimeError(f"run {k}: {type(exc).__name__}: {exc}")
+                conn.send(("error", k, exc))
+                break
+            conn.send(("ok", k, out))
+    finally:
+        conn.close()
+
+
+def _context():
+    """``fork`` on Linux (``PR_SET_PDEATHSIG`` needs the workers to be this process's
+    children, and the template is not pickled), the platform's default elsewhere."""
+    if sys.platform.startswith("linux"):
+        return multiprocessing.get_context("fork")
+    return multiprocessing.get_context()
+
+
+def _run_parallel(template, runs, jobs, progress):
+    """Run ``_one(k)`` for ``k < runs`` in ``jobs`` worker processes; return the results
+    (in the order they finish).
+
+    The workers are terminated and joined whatever happens (an exception of a run, a worker
+    killed from outside, ``KeyboardInterrupt``, ``Terminated``).
+    """
+    ctx = _context()
+    counter = ctx.Value("q", 0)
+    for stream in (sys.stdout, sys.stderr):  # a forked worker would flush a copy at exit
+        stream.flush()
+    procs, readers, pipes = [], {}, []
+    try:
+        blocked = hasattr(signal, "pthread_sigmask")
+        if blocked:
+            previous = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED)
+        try:
+            for w in range(jobs):
+                reader, writer = ctx.Pipe(duplex=False)
+                pipes.append(reader)
+                proc = ctx.Process(target=_worker_main, name=f"sim-validate-worker-{w}",
+                                   args=(template, os.getpid(), counter, runs, writer),
+                                   daemon=True)
+                procs.append(proc)
+                readers[reader] = proc
+                proc.start()
+                writer.close()
+        finally:
+            if blocked:  # a signal that arrived meanwhile is raised here, inside the try
+                signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        results = []
+        while readers:
+            # waiting on pipes is interrupted by signals: the parent stays responsive
+            for reader in wait(list(readers)):
+                try:
+                    kind, k, value = reader.recv()
+                except EOFError:  # the worker finished, or died
+                    proc = readers.pop(reader)
+                    proc.join()
+                    if proc.exitcode != 0:
+                        raise RuntimeError(f"worker process {proc.pid} exited with status "
+                                           f"{proc.exitcode} ({runs - len(results)} runs not "
+                                           "done)")
+                    continue
+                if kind == "error":
+                    raise value
+                results.append(value)
+                if progress:
+                    progress.update(1)
+        if len(results) != runs:  # pragma: no cover - every worker exited cleanly
+            raise RuntimeError(f"{runs - len(results)} runs were not done")
+        return results
+    finally:
+        for proc in procs:
+            if proc.exitcode is None:
+                proc.terminate()
+        for proc in procs:
+            proc.join()
+        for reader in pipes:
+            reader.close()
 
 
 def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_dt=0.05, seed=0,
              leader_v0=0.0, leader_input=None, tolerance=1e-3, jobs=None, progress=None,
-             bound=None):
+             bound=None, cascade_depth=1):
     """Simulate ``runs`` seeded runs and collect convergence statistics.
 
     Parameters
@@ -134,12 +319,23 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
     tolerance : float
         Pass when ``final error <= tolerance * max error``.
     jobs : int, optional
-        Worker processes (default: the number of CPUs; 1 runs in this process).
-    progress : file-like or None
-        Where to draw a progress bar (default: stderr when it is a terminal).
+        Worker processes (default: the number of CPUs, at most ``runs``; 1 runs in this
+        process).  The results do not depend on it.
+    progress : synth.progress.Progress or None
+        Advanced by one per finished run (None or False: no progress line).
     bound : dict, optional
-        :func:`sim_validate.lyapunov.bound_constants` of a Theorem 24 certificate; when given
+        :func:`sim_validate.lyapunov.bound_constants` of a Theorem 24 result; when given
         and ``bound["applies"]``, (2.23) is checked on every run.
+
+    Returns
+    -------
+    ValidationReport
+
+    Notes
+    -----
+    With ``jobs > 1`` the runs are simulated by worker processes that stop with this call
+    whatever ends it (see the module docstring): ``KeyboardInterrupt`` or a SIGTERM turned into
+    :class:`synth.cliutil.Terminated` propagates only after every worker is gone.
     """
     if not isinstance(gains, Gains):
         raise TypeError("gains must be a Gains instance")
@@ -151,44 +347,141 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
     template = {"network": network, "gains": gains, "tau_m": tau_m, "tau_M": tau_M,
                 "duration": duration, "output_dt": output_dt, "seed": seed, "m": m,
                 "r0": np.zeros(m), "v0": v0, "leader_input": leader_input,
-                "tolerance": tolerance, "bound": bound if bound and bound["applies"] else None}
+                "tolerance": tolerance, "bound": bound if bound and bound["applies"] else None,
+                "cascade_depth": int(cascade_depth)}
     # validate the configuration once, in this process (clear errors before forking)
     Scenario([network], gains, tau_m, tau_M, duration, output_dt, np.zeros(m), v0, leader_input,
              np.zeros((network.N, m)), np.zeros((network.N, m)))
-    jobs = jobs or os.cpu_count() or 1
-    if progress is None and sys.stderr.isatty():
-        progress = sys.stderr
+    jobs = min(jobs or os.cpu_count() or 1, runs)
     start = time.perf_counter()
-    results = []
     if jobs == 1:
         _init_worker(template)
+        results = []
         for k in range(runs):
             results.append(_one(k))
             if progress:
-                _progress(k + 1, runs, start, progress)
+                progress.update(1)
     else:
-        with ProcessPoolExecutor(max_workers=jobs, initializer=_init_worker,
-                                 initargs=(template,)) as pool:
-            chunk = max(1, min(50, runs // (4 * jobs)))
-            for out in pool.map(_one, range(runs), chunksize=chunk):
-                results.append(out)
-                if progress:
-                    _progress(len(results), runs, start, progress)
-    if progress:
-        progress.write("\n")
+        results = _run_parallel(template, runs, jobs, progress)
     seconds = time.perf_counter() - start
     results.sort(key=lambda r: r["run"])
     passed = sum(r["passed"] for r in results)
-    finals = [r["final_error"] for r in results]
-    rates = [r["decay_rate"] for r in results if np.isfinite(r["decay_rate"])]
-    failures = [{k: r[k] for k in ("run", "sampling_seed", "initial_seed", "final_error",
-                                   "diverged_at")} for r in results if not r["passed"]]
+    finals = [r["final_error"] for r in results if math.isfinite(r["final_error"])]
+    # None or NaN: no estimate (sim_validate.result.estimate_decay_rate)
+    rates = [r["decay_rate"] for r in results if _finite(r["decay_rate"]) is not None]
+    failures = [{"run": r["run"], "sampling_seed": r["sampling_seed"],
+                 "initial_seed": r["initial_seed"], "final_error": _finite(r["final_error"]),
+                 "diverged_at": r["diverged_at"]} for r in results if not r["passed"]]
     bound_info = None
     if template["bound"] is not None:
         ratios = [r["bound_ratio"] for r in results if "bound_ratio" in r]
-        bound_info = {"applies": True, "worst_ratio": max(ratios) if ratios else None,
-                      "violations": sum(x > 1 for x in ratios)}
-    return ValidationReport(runs, passed, float(np.nanmax(finals)),
-                            float(min(rates)) if rates else math.nan,
-                            float(np.median(rates)) if rates else math.nan, failures, bound_info,
-                            results, seconds, jobs)
+        finite_ratios = [x for x in ratios if math.isfinite(x)]
+        bound_info = {"applies": True,
+                      "worst_ratio": max(finite_ratios) if finite_ratios else None,
+                      "violations": sum(not x <= 1 for x in ratios)}
+    note = None
+    if not rates:
+        note = ("no run has a decay-rate estimate (fewer than three output instants in the "
+                "estimation window: a longer duration or a finer output step gives one)")
+    elif len(rates) < len(results):
+        note = (f"{len(results) - len(rates)} of {len(results)} runs have no decay-rate "
+                "estimate (fewer than three output instants in the estimation window); the "
+                "statistics are over the others")
+    adjusted = [_finite(r["adjusted_rate"]) for r in results]
+    worst_adjusted = min(adjusted) if adjusted and None not in adjusted else None
+    return ValidationReport(runs, passed, float(max(finals)) if finals else None,
+                            float(min(rates)) if rates else None,
+                            float(np.median(rates)) if rates else None, failures, bound_info,
+                            results, seconds, jobs, note, worst_adjusted)
+
+
+def _finite(x):
+    """``x`` as a float, or None when it is NaN or infinite (JSON has neither)."""
+    return float(x) if x is not None and math.isfinite(x) else None
+
+
+def certificate_summary(network, gains, tau_M, tau_m=0.0, method="wirtinger", decay=True):
+    """The certificate engine's verdict on ``gains`` (:func:`synth.netcert.certify_network`).
+
+    Parameters
+    ----------
+    network : Network
+    gains : Gains
+    tau_M, tau_m : float
+    method : {"jensen", "wirtinger", "looped"}
+    decay : bool
+        Also bisect for the largest certified decay rate (a few more LMI solves; about 1 s on
+        thesis-fig-2.3).
+
+    Returns
+    -------
+    dict
+        ``engine``, ``method``, ``certified`` (the engine's verdict, re-verified in numpy),
+        ``status``, ``margin``, ``decay_rate`` (α of ``||ξ(t)|| <= c e^{-αt} ||ξ(0)||`` for
+        every schedule with intervals in (τ_m, τ_M]; None when not certified or not asked),
+        ``blocks`` and ``claim`` (the statement in words).  No timing, so the summary of a
+        given input is reproducible.
+    """
+    from synth.netcert import certify_network
+
+    cert = certify_network(network, float(gains.theta), float(gains.lam), float(gains.cbar),
+                           tau_M, tau_m, method=method, decay=decay)
+    claim = (f"exponential stability of the consensus loop for every schedule with intervals "
+             f"in ({tau_m:g}, {tau_M:g}] s")
+    if cert.certified and cert.decay_rate is not None:
+        poly = "" if cert.cascade_depth == 1 else f" (1 + t)^{cert.cascade_depth - 1}"
+        claim += f", ||xi(t)|| <= c{poly} exp(-{cert.decay_rate:.4g} t) ||xi(0)||"
+    return {"engine": CERTIFICATE_ENGINE, "function": "synth.netcert.certify_network",
+            "method": cert.method, "certified": bool(cert.certified), "status": cert.status,
+            "margin": _finite(cert.margin) if cert.margin is not None else None,
+            "decay_rate": (_finite(cert.decay_rate) if cert.certified
+                           and cert.decay_rate is not None else None),
+            "blocks": len(cert.components), "cascade_depth": int(cert.cascade_depth),
+            "claim": claim if cert.certified else None}
+
+
+def theorem24_region(network, gains, tau_M, tau_m=0.0, dimension=1):
+    """Whether ``gains`` lie inside the region (2.20)–(2.22) of Theorem 24 for ``network``.
+
+    Returns
+    -------
+    region : dict
+        ``inside`` (bool), ``conditions`` (the checks in words), the bounds ``theta_max``,
+        ``lambda_max``, ``cbar_min`` of the recommended c̄ (``cbar``: ε* and θ_max depend on
+        c̄; ``inside`` is evaluated at the given c̄), ``decay_rate`` λ/8 of (2.23) when inside;
+        or ``{"inside": False, "reason": ...}`` when Theorem 24 does not apply to the graph.
+    bound : dict or None
+        :func:`sim_validate.lyapunov.bound_constants` for :func:`validate` (checking (2.23)
+        on every run) when inside, else None.
+    """
+    from synth.exceptions import CertificateError
+    from synth.theorem24 import theorem24
+
+    from .lyapunov import bound_constants
+
+    conditions = ("(2.22) cbar >= cbar_min, (2.20) 0 < theta < theta_max(cbar), (2.21) "
+                  "0 < lambda < epsilon*(cbar) theta, with the constants of this graph")
+    try:
+        thm = theorem24(network, tau_M, tau_m=tau_m, dimension=dimension)
+    except CertificateError as exc:
+        return {"inside": False, "conditions": conditions, "reason": str(exc)}, None
+    bound = bound_constants(thm, gains)
+    region = {"inside": bound["applies"], "conditions": conditions,
+              "theta_max": _finite(thm.values["theta_max"]),
+              "lambda_max": _finite(thm.values["lambda_max"]),
+              "cbar_min": _finite(thm.values["cbar_min"]),
+              "cbar": _finite(thm.gains["cbar"]), "formulas": thm.formulas}
+    if bound["applies"]:
+        region["decay_rate"] = float(gains.lam) / 8.0  # the rate lambda/8 of (2.23)
+    return region, (bound if bound["applies"] else None)
+
+
+def decay_consistent(certified_rate, measured_worst, rtol=DECAY_RTOL):
+    """Whether a measured worst decay rate is consistent with a certified one.
+
+    ``measured_worst >= (1 - rtol) * certified_rate`` (see :data:`DECAY_RTOL` for the
+    tolerance); None when either is unknown (no certified rate, no finite estimate).
+    """
+    if certified_rate is None or measured_worst is None:
+        return None
+    return bool(measured_worst >= (1.0 - rtol) * certified_rate)

@@ -35,8 +35,7 @@ from .exceptions import CertificateError, InputError
 
 __all__ = ["DesignCard", "GainRow", "ValidationRequest", "design_card", "find_validator",
            "card_status", "decay_time",
-           "VALIDATOR_GROUP", "DEFAULT_TUNE_BUDGET", "DEFAULT_RUNS", "RATE_TOLERANCE",
-           "SECONDS_PER_YEAR"]
+           "VALIDATOR_GROUP", "DEFAULT_TUNE_BUDGET", "DEFAULT_RUNS", "SECONDS_PER_YEAR"]
 
 #: Entry-point group of the simulation validators (see the module docstring).
 VALIDATOR_GROUP = "synth.validators"
@@ -44,14 +43,6 @@ VALIDATOR_GROUP = "synth.validators"
 DEFAULT_TUNE_BUDGET = 24
 #: Seeded asynchronous runs of the card's simulation check.
 DEFAULT_RUNS = 8
-#: The simulation check passes when the worst measured decay rate is at least
-#: ``(1 - RATE_TOLERANCE)`` times the certified one.  The certificate bounds ``||ξ(t)||`` by
-#: ``c (1 + t)^{d-1} e^{-αt} ||ξ(0)||`` (``d`` the cascade depth, 1 for a loop certified whole);
-#: the measured rate is a least-squares slope of ``log(Σ||e_i|| / (1 + t)^{d-1})`` over a finite
-#: window, which the constant ``c`` can lower by about ``ln(c)/window`` without contradicting
-#: the claim: 10 % allows that on windows of a few decades of decay, and a rate more than 10 %
-#: below the certified one is reported as a failure.
-RATE_TOLERANCE = 0.10
 #: A Julian year, for stating Theorem 24's decay time in years.
 SECONDS_PER_YEAR = 365.25 * 86400.0
 

@@ -519,7 +519,7 @@ def parse_graph_dict(data, source="graph", name=None):
     if not isinstance(data, dict):
         raise GraphError(f"{source}: a graph must be a mapping (object), got {type(data).__name__}")
     keys = set(data)
-    for key in keys:
+    for key in data:  # file order, not set order: the first bad key is named
         if not isinstance(key, str):
             raise GraphError(f"{source}: key {key!r} is not a string")
     if "adjacency" in keys or "pinning" in keys:

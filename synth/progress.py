@@ -12,6 +12,7 @@ Library functions never decide this themselves: they accept ``progress=None`` (a
 """
 
 import os
+import shutil
 import sys
 
 __all__ = ["Progress", "progress_for", "is_terminal", "NO_PROGRESS"]
@@ -56,10 +57,15 @@ class Progress:
         if self.enabled:
             from tqdm import tqdm
 
-            # leave=False: the line disappears when the work is done, the report follows
+            # a terminal that reports no size (a fresh pseudo-terminal) gets 80 columns, else
+            # tqdm would draw a line of width 0; leave=False: the line disappears when the work
+            # is done and the report follows; no monitor thread (worker processes fork)
+            width = shutil.get_terminal_size((0, 0)).columns
+            tqdm.monitor_interval = 0  # a class setting: no monitor thread
             self._bar = tqdm(total=total, desc=desc, unit=unit, file=stream, leave=False,
-                             dynamic_ncols=True, mininterval=0.1, monitor_interval=0,
-                             disable=False, ascii=os.environ.get("TERM") == "dumb")
+                             dynamic_ncols=width > 0, ncols=None if width > 0 else 80,
+                             mininterval=0.1, disable=False,
+                             ascii=os.environ.get("TERM") == "dumb")
 
     def update(self, n=1, status=None):
         """Advance by ``n`` steps; optionally replace the status text."""

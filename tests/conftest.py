@@ -24,15 +24,14 @@ def _run_with_terminal_stderr(argv, timeout=600):
 
     Returns ``(returncode, stdout, stderr)``; stdout is a pipe, stderr what the terminal got.
     """
+    import fcntl
     import os
     import pty
     import select
-    import subprocess
-    import time
-
-    import fcntl
     import struct
+    import subprocess
     import termios
+    import time
 
     master, slave = pty.openpty()
     # a real terminal has a size (a fresh pty is 0 x 0): 24 rows, 120 columns

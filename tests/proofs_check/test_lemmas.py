@@ -114,6 +114,7 @@ def test_lemma15_identity_check_can_fail(context, monkeypatch):
 
 
 def test_compare_conventions():
+    # exact: dyadic inputs, so every ratio below is computed without rounding
     assert lemmas._compare(1.0, 2.0, 2.0) == (0.5, False)
     assert lemmas._compare(2.0, 1.0, 2.0) == (2.0, True)
     # non-positive right-hand side: additive form, <= 1 iff the claim holds

@@ -113,15 +113,15 @@ def test_cli_json_and_exit_status(capsys, tmp_path):
     assert e["severity"] == "logic"
 
 
-def test_cli_table_and_unknown_ref(capsys):
-    assert main(["--only", "A2-similarity"]) == 0
+def test_cli_table_and_unknown_ref(capsys, tmp_path):
+    assert main(["--only", "A2-similarity", "--evidence", str(tmp_path)]) == 0
     out = capsys.readouterr().out
     assert "A2-similarity" in out and "verified" in out
     assert main(["--only", "(Z.99)"]) == 2
     assert "no check matches" in capsys.readouterr().err
 
 
-def test_cli_fails_on_unexplained(monkeypatch, capsys):
+def test_cli_fails_on_unexplained(monkeypatch, capsys, tmp_path):
     from proofs_check import registry
 
     def broken(ctx):
@@ -130,7 +130,7 @@ def test_cli_fails_on_unexplained(monkeypatch, capsys):
     registry._load()
     monkeypatch.setitem(registry.CHECKS, "zz-broken",
                         registry.Check("zz-broken", ("(Z.1)",), "symbolic", broken))
-    assert main(["--only", "zz-broken"]) == 1
+    assert main(["--only", "zz-broken", "--evidence", str(tmp_path)]) == 1
     assert "NOT EXPLAINED" in capsys.readouterr().out
 
 

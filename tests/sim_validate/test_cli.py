@@ -84,7 +84,10 @@ def test_validate_json(capsys):
                          "4", "--jobs", "2", "--json")
     assert code == 0, err
     d = json.loads(out)
-    assert d["runs"] == 4 and d["passed"] == 4 and d["certified"] is False
+    # which certificate a field refers to (issue 10): outside Theorem 24's region, certified
+    # by the sampled-data engine
+    assert d["runs"] == 4 and d["passed"] == 4
+    assert d["theorem24_region"]["inside"] is False and d["certificate"]["certified"] is True
     assert np.isfinite(d["worst_final_error"]) and d["worst_decay_rate"] > 0
 
 

@@ -52,6 +52,13 @@ FINAL_ERROR_TOL = 1e-5
 REFERENCE_RTOL = 1e-7
 #: Simulated time of the reference comparisons (every close encounter starts before 1 s).
 REFERENCE_DURATION = 3.0
+#: The certificate's distances (``np.linalg.norm`` of incidence products of the piece-end
+#: states) and the sampled ones (``pairwise_distances`` of the output positions) are the same
+#: geometric quantity along different floating-point paths, each rounded to a few ulps of the
+#: coordinates (|r| up to 60 m here, the leader input moving the formation: ulp ~ 7e-15).
+#: 1e-12 relative to the larger of the distance and the coordinates' magnitude is ~100x that,
+#: and far below every physical margin tested (>= 1.8e-6 m on these runs).
+SAME_QUANTITY_RTOL = 1e-12
 
 
 @pytest.fixture(scope="module")
@@ -64,6 +71,11 @@ def runs():
 def _sampled_min(result):
     d, _ = pairwise_distances(result.r)
     return float(d.min())
+
+
+def _same_quantity_tol(result, distance):
+    """Rounding allowance between two computations of one distance (SAME_QUANTITY_RTOL)."""
+    return SAME_QUANTITY_RTOL * max(distance, float(np.nanmax(np.abs(result.r))))
 
 
 # ------------------------------------------------------------------ the embedded scenarios
@@ -97,10 +109,11 @@ def test_repulsion_keeps_agents_apart(runs, name):
     # the achieved minimum and its certified lower bound are above 2r = 0.5 m ...
     assert e["min_distance_lower_bound"] > 2 * r and e["min_distance"] > 2 * r
     assert c["certified_collision_free"] and not c["collided"]
-    # ... the bound is tight (CERT_RTOL = 1e-9) and below every sampled distance
+    # ... the bound is tight (CERT_RTOL = 1e-9) and below every sampled distance; the first
+    # inequality is exact: the certificate returns min(its bounds, the achieved minimum)
     assert 0 <= e["min_distance"] - e["min_distance_lower_bound"] <= 1e-8 * e["min_distance"]
     sampled = _sampled_min(res)
-    assert e["min_distance_lower_bound"] <= sampled
+    assert e["min_distance_lower_bound"] <= sampled + _same_quantity_tol(res, sampled)
     assert sampled - e["min_distance"] < 0.01  # the samples are 0.01 s apart
     i, j = e["min_distance_pair"]
     assert 0 <= i < j <= 4 and 0 < e["min_distance_time"] < 2.0
@@ -116,7 +129,10 @@ def test_without_repulsion_agents_collide(runs, name):
     e, c = res.extra, res.extra["collision"]
     assert res.method == "exact" and not res.diverged
     assert e["min_distance"] < 2 * r and c["collided"] and not c["certified_collision_free"]
-    assert e["min_distance_lower_bound"] <= e["min_distance"] <= _sampled_min(res)
+    sampled = _sampled_min(res)
+    # lower bound <= achieved is exact (see above); achieved vs sampled: two paths
+    assert e["min_distance_lower_bound"] <= e["min_distance"] \
+        <= sampled + _same_quantity_tol(res, sampled)
     assert e["min_distance"] - e["min_distance_lower_bound"] <= 1e-8
     # the certificate's own closed-form propagation reproduces the exact path
     assert c["trajectory_check"] < 1e-12
@@ -215,6 +231,7 @@ def test_pieces_are_contiguous_and_evaluate_their_ends():
     run = run_loop(sc, model, schedule, R, r)
     t0 = np.array([p.t0 for p in run.pieces])
     t1 = np.array([p.t1 for p in run.pieces])
+    # exact: a piece starts at the float its predecessor ends at (the same schedule instant)
     assert t0[0] == 0.0 and t1[-1] == 2.0 and np.array_equal(t0[1:], t1[:-1])
     assert run.pos.shape == (len(run.pieces) + 1, 5, 2) and np.all(np.isfinite(run.A))
     dense = [k for k, p in enumerate(run.pieces) if p.dense is not None]
@@ -239,7 +256,7 @@ def test_certificate_against_fine_resampling():
     d, pairs = pairwise_distances(fine.r)
     k, p = np.unravel_index(int(np.argmin(d)), d.shape)
     assert list(pairs[p]) == e["min_distance_pair"]
-    assert e["min_distance_lower_bound"] <= d.min()
+    assert e["min_distance_lower_bound"] <= d.min() + _same_quantity_tol(fine, d.min())
     assert e["min_distance"] <= d.min() + 1e-12
     assert d.min() - e["min_distance"] < 1e-9  # the grid is 1e-5 s: O(1e-10) above the min
     assert fine.extra["min_distance"] == pytest.approx(e["min_distance"], abs=1e-12)
@@ -361,7 +378,7 @@ def test_cli_run_json(tmp_path, capsys):
     assert s["collision"]["theorem_42"]["established"] is False
     assert s["collision"]["certified_collision_free"] is True
     saved = json.loads((tmp_path / "summary.json").read_text())
-    assert saved["min_distance"] == s["min_distance"]
+    assert saved["min_distance"] == s["min_distance"]  # the same float, through JSON (repr)
 
 
 def test_cli_run_human_summary(tmp_path, capsys):

@@ -168,8 +168,10 @@ def test_exact_zeros_on_log_axes(res_m2, tmp_path):
 
 def test_log_values_clip_tiny_values_one_decade_below():
     values, level = _log_values([[0.0, 3e-5], [2.0, -1.0], [np.nan, np.inf]])
-    assert level == pytest.approx(1e-6)
-    assert np.array_equal(values[:2], [[1e-6, 3e-5], [2.0, 1e-6]])
+    # level is 10.0 ** -6 through libm's pow: 1e-6 to an ulp, not necessarily bit for bit
+    assert level == pytest.approx(1e-6, rel=1e-15)
+    # the clipped entries hold that very float, the others are untouched: exact
+    assert np.array_equal(values[:2], [[level, 3e-5], [2.0, level]])
     assert np.isnan(values[2]).all()
     # all zero: drawn at the floor itself
     values, level = _log_values(np.zeros(4))
@@ -204,6 +206,8 @@ def test_min_distance_matches_numpy(name, include_leader, request, tmp_path):
     d, t = plot_distances(result, tmp_path / "d.png", include_leader=include_leader, dpi=DPI)
     d_ref, t_ref = min_distance_numpy(result, include_leader)
     assert d == pytest.approx(d_ref, rel=1e-12, abs=1e-15)
+    # the instant is an output time itself (exact); which one could flip only on a near-tie,
+    # but the next-closest instant of these runs is >= 2e-5 m farther, far above rounding
     assert t == t_ref
 
 
@@ -226,4 +230,6 @@ def test_min_distance_closed_form(res_m2, tmp_path):
     res.r[k0, 3] = np.nan
     res.r[k1] = ring
     d, t = plot_distances(res, tmp_path / "d.png", dpi=DPI)
+    # every instant holds the same ring, so the distances tie bit for bit (same inputs, same
+    # operations) and the first instant is reported: t is exact
     assert d == pytest.approx(20 * np.sin(np.pi / 7), rel=1e-12) and t == res.t[0]

@@ -146,8 +146,14 @@ def test_cone_means_closest_approach_below_2r():
     approaching = np.cos(beta) > 0
     passes_within = d * np.abs(np.sin(beta)) <= 2 * r
     predicted = collision_predicted(r_i, r_j, v_i, v_j, r)
-    assert np.array_equal(predicted[approaching], passes_within[approaching])
-    assert not predicted[~approaching].any()
+    # the two sides are decided along different floating-point paths (the cone gate vs this
+    # closed form), so compare them only away from the boundaries, where rounding (~1e-15)
+    # cannot flip a case: a band of 1e-9 (these seeded samples are all >= 5e-4 away, so the
+    # band excludes none of them; it keeps the test sound for other seeds and sizes)
+    clear = (np.abs(d * np.abs(np.sin(beta)) - 2 * r) > 1e-9) & (np.abs(np.cos(beta)) > 1e-9)
+    assert clear.sum() >= 1990
+    assert np.array_equal(predicted[approaching & clear], passes_within[approaching & clear])
+    assert not predicted[~approaching & clear].any()
 
 
 def test_cone_inside_contact_distance():
@@ -171,7 +177,10 @@ def test_desired_heading_uses_atan2_y_x_and_keeps_last_at_rest():
 
 def test_desired_speed_laws():
     vd = [[0.3, 0.4], [3.0, 4.0], [0.3, 0.4]]
-    assert desired_speed(vd, [0.0, 0.0, np.pi], law="norm").tolist() == [0.5, 1.0, 0.5]
+    # ||(0.3, 0.4)|| of the binary neighbours of 0.3 and 0.4: 0.5 to a few ulps (rel 1e-15);
+    # the 1.0 is the clamp to v_max, exact
+    assert desired_speed(vd, [0.0, 0.0, np.pi], law="norm").tolist() == pytest.approx(
+        [0.5, 1.0, 0.5], rel=1e-15)
     assert np.allclose(desired_speed(vd, [0.0, np.arctan2(4, 3), np.pi]), [0.3, 1.0, 0.0])
 
 
@@ -428,10 +437,19 @@ def test_closest_approach_lower_bound(sec_4_11_runs, name):
     for mode in ("none", "apf", "cone"):
         res = sec_4_11_runs[(name, mode)]
         bound, closest = res.closest_approach_lower_bound, res.closest_approach[0]
-        # below every recorded distance, and tight: breakpoints are ms apart (G h²/8 ~ 1e-3)
-        assert bound <= closest <= res.distances.min()
+        # below every recorded distance, and tight: breakpoints are ms apart (G h²/8 ~ 1e-3).
+        # bound <= closest is exact: both come from the same breakpoint distances, the bound as
+        # sqrt(max(0, d² - G h²/8)) <= d.  closest and res.distances are the same geometric
+        # quantity along two floating-point paths (complex abs of the batch state vs
+        # pairwise_distances of the collected planar positions), each rounded to a few ulps of
+        # the coordinates' magnitude (~1e-15 relative): they may differ in the last bits
+        # (1.000234073323656 vs 1.0002340733236559 on thesis-sec-4.11-circle-moving).
+        # Tolerance 1e-12 relative to the larger of the distance and the coordinates: ~1000x
+        # that rounding, 1e9x below the bound's tightness 5e-3, so it hides no real gap.
+        tol = 1e-12 * max(closest, float(np.abs(res.positions).max()))
+        assert bound <= closest <= res.distances.min() + tol, (mode, closest, tol)
         assert closest - bound < 5e-3, (mode, closest, bound)
-        assert res.summary()["min_distance_lower_bound"] == bound
+        assert res.summary()["min_distance_lower_bound"] == bound  # the same float, copied
 
 
 # ---------------------------------------------------------------------- the CLI
@@ -462,7 +480,7 @@ def test_cli_runs_a_robot_scenario_with_the_comparison(tmp_path, capsys):
     s = json.loads(capsys.readouterr().out)
     assert code == 0 and s["status"] == "success" and s["limits_respected"]
     assert s["collision_mode"] == "cone" and set(s["comparison"]) == {"none", "apf", "cone"}
-    # the comparison's cone run is the main run
+    # the comparison's cone run is the main run (the same result object: exact)
     assert s["comparison"]["cone"]["min_distance"] == s["min_distance"]
     assert s["contact_excluded"] and s["min_distance_lower_bound"] > 2 * s["r"]
     assert s["comparison"]["apf"]["path_deviation"] > 0

@@ -61,7 +61,8 @@ def test_explicit_initial_states_and_estimates(tmp_path):
     ({"sampling": {"tau_m": 0.2, "tau_M": 0.1}}, "need 0 <= tau_m < tau_M"),
     ({"sampling": {"tau_m": 0.01}}, "sampling: missing 'tau_M'"),
     ({"sampling": {"tau_M": 0.1, "packet_loss": 1.5}}, "packet_loss must be in [0, 1)"),
-    ({"leader": {"r0": [0, 0], "v0": [1]}}, "leader.v0 must have 2 components"),
+    ({"leader": {"r0": [0, 0], "v0": [1]}},
+     "leader.r0 has 2 components but leader.v0 has 1 component"),
     ({"leader": {"input": {"kind": "square"}}}, "unknown kind 'square'"),
     ({"leader": {"input": {"kind": "sinusoid", "amplitude": 1, "frequency": -1}}},
      "frequency must be > 0"),
@@ -230,6 +231,8 @@ def test_validate_statistics_do_not_depend_on_jobs(fig23):
     one = validate(fig23, gains, 0.1, 0.01, runs=4, duration=20.0, seed=3, jobs=1)
     two = validate(fig23, gains, 0.1, 0.01, runs=4, duration=20.0, seed=3, jobs=2)
     assert one.passed == two.passed == 4
+    # exact: the same seeded runs of the same function, in this process or in workers (which
+    # inherit the BLAS threading environment), so the floats are bit-identical
     assert [r["final_error"] for r in one.per_run] == [r["final_error"] for r in two.per_run]
     assert run_seeds(3, 2) == (5, 1_000_008)
     bad = validate(fig23, Gains(0.3, 1.2, 1.0), 0.1, 0.01, runs=2, duration=60.0, jobs=1)

@@ -275,6 +275,8 @@ def test_periodic_schedule_exact_instants():
 
 def test_periodic_schedule_per_link_periods():
     s = periodic_schedule([(1, 1), (1, 0)], {(1, 1): 0.3, (1, 0): 0.25}, horizon=1.0)
+    # exact: the instants are defined as k * period, one correctly rounded IEEE product
+    # (3 * 0.3 = 0.8999999999999999 on every machine), not a cumulative sum
     np.testing.assert_array_equal(s.times((1, 1)), [0.0, 0.3, 0.6, 0.8999999999999999, 1.2])
     np.testing.assert_array_equal(s.times((1, 0)), [0.0, 0.25, 0.5, 0.75, 1.0, 1.25])
 
@@ -541,7 +543,10 @@ def test_to_csv_unwritable(tmp_path):
 
 # ---------------------------------------------------------------------- packet loss
 def _long_gaps(schedule, tau_M):
-    """Independent reference: every interval >= tau_M, by link then time (plain Python)."""
+    """Independent reference: every interval >= tau_M, by link then time (plain Python).
+
+    Compared exactly with the module's list: ``b - a`` is the same correctly rounded IEEE
+    subtraction of the same stored floats in both, so the same gaps are selected."""
     out = []
     for link in schedule.links:
         t = schedule.times(link).tolist()

@@ -15,8 +15,9 @@ import pytest
 from scipy.linalg import expm
 
 from sim_validate.design_check import validate_design
+from sim_validate.validate import DECAY_RTOL
 from synth.cli import main
-from synth.design import RATE_TOLERANCE, SECONDS_PER_YEAR, ValidationRequest, card_status
+from synth.design import SECONDS_PER_YEAR, ValidationRequest, card_status
 from synth.examples import load_example
 from synth.netcert import certify_network, tune
 from synth.sampled import consensus_loop
@@ -75,7 +76,7 @@ def test_simulation_check_on_the_card(default_json):
     v = default_json["certified"]["simulation"]
     assert v["runs"] == 8 and v["converged"] == 8 and v["passed"]
     assert v["tau_m"] == 0.01 and v["tau_M"] == 0.1
-    assert v["worst_adjusted_rate"] >= (1 - RATE_TOLERANCE) * v["certified_rate"]
+    assert v["worst_adjusted_rate"] >= (1 - DECAY_RTOL) * v["certified_rate"]
     assert v["alpha_2_23"] > 0 and math.isfinite(v["alpha_2_23"])
 
 

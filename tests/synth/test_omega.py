@@ -35,6 +35,7 @@ def test_plain_methods_on_thesis_graphs(name, method):
     rho = _independent_rho(net.H, result.omega)
     assert rho > 0
     assert result.rho == pytest.approx(rho, rel=1e-10)
+    # exact: omega_max, omega_min are np.max / np.min of this very array
     assert result.omega_max == result.omega.max() and result.omega_min == result.omega.min()
 
 
@@ -51,7 +52,9 @@ def test_closed_form_is_y_over_x(fig23):
     y = np.linalg.solve(H.T, np.ones(10))
     result = omega_closed_form(H)
     assert np.allclose(result.omega, y / x, rtol=1e-12)
-    assert result.rho >= result.details["rho_lower_bound"]
+    # an eigenvalue against a Gershgorin bound: different paths, and the bound is attained
+    # (N = 1: rho = 2h = bound), so allow the relative 1e-9 that omega_closed_form itself uses
+    assert result.rho >= result.details["rho_lower_bound"] * (1 - 1e-9)
 
 
 def _objective(net):

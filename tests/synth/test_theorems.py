@@ -226,7 +226,7 @@ def test_theorem29_values(switching):
     assert r.gains["cbar"] >= v["cbar_min_switching"]
     assert theta < v["theta_max"]
     assert all(lam < g["epsilon_star"] * theta for g in r.per_graph)
-    assert v["epsilon_star"] == min(g["epsilon_star"] for g in r.per_graph)
+    assert v["epsilon_star"] == min(g["epsilon_star"] for g in r.per_graph)  # same floats
 
 
 def test_theorem29_thesis_threshold_as_printed():

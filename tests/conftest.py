@@ -19,15 +19,21 @@ def fig23_result(fig23):
     return theorem24(fig23, 0.1, tau_m=0.01, delta0=0.0625)
 
 
-def _run_with_terminal_stderr(argv, timeout=600):
+def _run_with_terminal_stderr(argv, timeout=600, cwd=None, env=None):
     """Run ``argv`` with stderr on a pseudo-terminal (as a user at a terminal sees it).
 
-    Returns ``(returncode, stdout, stderr)``; stdout is a pipe, stderr what the terminal got.
+    The pseudo-terminal is read while the child runs (a full buffer would block it) and is given
+    a size (a fresh one is 0 x 0).  The child runs in its own session and is killed, with its
+    process group, if it outlives ``timeout``.
+
+    Returns ``(returncode, stdout, stderr)`` as text; stdout is a pipe, stderr what the terminal
+    received.
     """
     import fcntl
     import os
     import pty
     import select
+    import signal
     import struct
     import subprocess
     import termios
@@ -36,29 +42,36 @@ def _run_with_terminal_stderr(argv, timeout=600):
     master, slave = pty.openpty()
     # a real terminal has a size (a fresh pty is 0 x 0): 24 rows, 120 columns
     fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 120, 0, 0))
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=slave, stdin=subprocess.DEVNULL)
+    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=slave, stdin=subprocess.DEVNULL,
+                            cwd=cwd, env=env, start_new_session=True)
     os.close(slave)
     chunks, deadline = [], time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        ready, _, _ = select.select([master], [], [], 0.1)
-        if ready:
-            try:
-                data = os.read(master, 65536)
-            except OSError:  # the child closed the terminal
+    try:
+        while time.monotonic() < deadline:
+            ready, _, _ = select.select([master], [], [], 0.1)
+            if ready:
+                try:
+                    data = os.read(master, 65536)
+                except OSError:  # EIO: the child closed the terminal
+                    break
+                if not data:
+                    break
+                chunks.append(data)
+            elif proc.poll() is not None:
                 break
-            if not data:
-                break
-            chunks.append(data)
-        elif proc.poll() is not None:
-            break
-    os.close(master)
-    out = proc.stdout.read().decode()
-    proc.stdout.close()
-    code = proc.wait(timeout=max(1.0, deadline - time.monotonic()))
+        out = proc.stdout.read().decode()
+        code = proc.wait(timeout=max(1.0, deadline - time.monotonic()))
+    finally:
+        os.close(master)
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        proc.stdout.close()
     return code, out, b"".join(chunks).decode(errors="replace")
 
 
 @pytest.fixture(scope="session")
 def run_on_terminal():
-    """A function ``run(argv, timeout=600) -> (returncode, stdout, terminal_stderr)``."""
+    """A function ``run(argv, timeout=600, cwd=None, env=None) -> (returncode, stdout,
+    terminal_stderr)`` (see :func:`_run_with_terminal_stderr`)."""
     return _run_with_terminal_stderr

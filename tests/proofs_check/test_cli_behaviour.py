@@ -1,15 +1,9 @@
 """``proofs-check`` as a command: its progress line, ``--quiet``, an unusable evidence folder,
 atomic evidence files and strict JSON."""
 
-import fcntl
 import json
-import os
-import pty
-import select
-import struct
 import subprocess
 import sys
-import termios
 import time
 
 import numpy as np
@@ -24,48 +18,25 @@ from synth.fileio import TEMP_PREFIX
 SMALL = "(A.13)"
 
 
-def _run_with_stderr(args, cwd, tty):
+@pytest.fixture
+def run_with_stderr(run_on_terminal):
     """Run ``proofs-check ARGS`` in a child; stderr is a pseudo-terminal when ``tty``, else a
     pipe.  Returns ``(exit status, stdout bytes, stderr bytes)``."""
-    command = [sys.executable, "-m", "proofs_check.cli", *args]
-    if not tty:
-        proc = subprocess.run(command, cwd=cwd, stdin=subprocess.DEVNULL, capture_output=True,
-                              timeout=300)
-        return proc.returncode, proc.stdout, proc.stderr
-    master, slave = pty.openpty()
-    # a real terminal has a size; a fresh pty is 0 x 0, on which tqdm draws nothing
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
-    proc = subprocess.Popen(command, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=slave)
-    os.close(slave)
-    err = b""
-    deadline = time.monotonic() + 300
-    try:
-        while time.monotonic() < deadline:
-            ready, _, _ = select.select([master], [], [], 0.2)
-            if ready:
-                try:
-                    chunk = os.read(master, 4096)
-                except OSError:  # EIO: the child closed the terminal
-                    break
-                if not chunk:
-                    break
-                err += chunk
-            elif proc.poll() is not None:
-                break
-        out = proc.stdout.read()
-        proc.wait(timeout=60)
-    finally:
-        os.close(master)
-        if proc.poll() is None:
-            proc.kill()
-            proc.wait()
-        proc.stdout.close()
-    return proc.returncode, out, err
+
+    def run(args, cwd, tty):
+        command = [sys.executable, "-m", "proofs_check.cli", *args]
+        if not tty:
+            proc = subprocess.run(command, cwd=cwd, stdin=subprocess.DEVNULL,
+                                  capture_output=True, timeout=300)
+            return proc.returncode, proc.stdout, proc.stderr
+        code, out, err = run_on_terminal(command, timeout=300, cwd=cwd)
+        return code, out.encode(), err.encode()
+
+    return run
 
 
-def test_progress_line_on_a_terminal(tmp_path):
-    code, out, err = _run_with_stderr(["--only", SMALL, "--evidence", str(tmp_path / "ev")],
+def test_progress_line_on_a_terminal(tmp_path, run_with_stderr):
+    code, out, err = run_with_stderr(["--only", SMALL, "--evidence", str(tmp_path / "ev")],
                                       tmp_path, tty=True)
     assert code == 0, err
     assert b"A.13" in out and b"verified" in out
@@ -76,8 +47,8 @@ def test_progress_line_on_a_terminal(tmp_path):
 
 @pytest.mark.parametrize("tty, extra", [(True, ["--quiet"]), (False, [])],
                          ids=["terminal-quiet", "pipe"])
-def test_no_progress_when_quiet_or_not_a_terminal(tmp_path, tty, extra):
-    code, out, err = _run_with_stderr(["--only", SMALL, "--evidence", str(tmp_path / "ev"),
+def test_no_progress_when_quiet_or_not_a_terminal(tmp_path, tty, extra, run_with_stderr):
+    code, out, err = run_with_stderr(["--only", SMALL, "--evidence", str(tmp_path / "ev"),
                                        *extra], tmp_path, tty=tty)
     assert code == 0, err
     assert b"A.13" in out

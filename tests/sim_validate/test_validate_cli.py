@@ -4,18 +4,13 @@ seeded JSON whatever ``--jobs``, and no NaN in any JSON; plus the worker managem
 :func:`sim_validate.validate.validate` (a failing or killed worker is an error, never a hang).
 """
 
-import fcntl
 import json
 import math
 import os
-import pty
 import re
-import select
 import signal
-import struct
 import subprocess
 import sys
-import termios
 
 import numpy as np
 import pytest
@@ -59,35 +54,15 @@ def fig23():
 
 # -- item 2: progress ------------------------------------------------------------------------
 
-def _run_with_pty_stderr(argv):
+@pytest.fixture
+def run_with_pty_stderr(run_on_terminal):
     """Run the command with a pseudo-terminal as stderr; return (status, stdout, stderr)."""
-    master, slave = pty.openpty()
-    fcntl.ioctl(slave, termios.TIOCSWINSZ, struct.pack("HHHH", 24, 100, 0, 0))
-    env = {**os.environ, "TERM": "xterm"}
-    proc = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=slave, env=env,
-                            start_new_session=True)
-    os.close(slave)
-    chunks = []
-    try:
-        while True:  # read while it runs: a full pty buffer would block the child
-            ready, _, _ = select.select([master], [], [], 60)
-            if not ready:
-                break
-            try:
-                data = os.read(master, 4096)
-            except OSError:  # EIO: the child closed its end
-                break
-            if not data:
-                break
-            chunks.append(data)
-        out = proc.stdout.read()
-        proc.wait(timeout=60)
-    finally:
-        os.close(master)
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    return proc.returncode, out, b"".join(chunks).decode(errors="replace")
+
+    def run(argv):
+        code, out, err = run_on_terminal(argv, timeout=300, env={**os.environ, "TERM": "xterm"})
+        return code, out.encode(), err
+
+    return run
 
 
 def test_no_progress_when_stderr_is_not_a_terminal():
@@ -98,9 +73,9 @@ def test_no_progress_when_stderr_is_not_a_terminal():
     assert b"4/4 runs passed" in proc.stdout
 
 
-def test_progress_line_on_a_terminal():
-    code, out, err = _run_with_pty_stderr([*COMMAND, *GAINS, *SAMPLING, *SHORT, "--jobs",
-                                           "2"])
+def test_progress_line_on_a_terminal(run_with_pty_stderr):
+    code, out, err = run_with_pty_stderr([*COMMAND, *GAINS, *SAMPLING, *SHORT, "--jobs",
+                                          "2"])
     assert code == 0, err
     # the tqdm bar of synth.progress over the runs (not the former hand-made "[###...]")
     assert re.search(r"sim-validate validate:\s+\d+%\|", err), err
@@ -109,9 +84,9 @@ def test_progress_line_on_a_terminal():
     assert b"4/4 runs passed" in out
 
 
-def test_quiet_draws_nothing_on_a_terminal():
-    code, out, err = _run_with_pty_stderr([*COMMAND, *GAINS, *SAMPLING, *SHORT, "--jobs",
-                                           "1", "--quiet"])
+def test_quiet_draws_nothing_on_a_terminal(run_with_pty_stderr):
+    code, out, err = run_with_pty_stderr([*COMMAND, *GAINS, *SAMPLING, *SHORT, "--jobs",
+                                          "1", "--quiet"])
     assert code == 0, err
     assert err == ""
     assert b"4/4 runs passed" in out

@@ -28,11 +28,10 @@ import numpy as np
 
 from .lyapunov import bound_2_23
 from .model import Gains
-from .result import estimate_decay_rate
 from .scenario import Scenario, random_initial_state
 from .signals import LeaderInput
 from .simulate import simulate
-from .validate import DECAY_RTOL, decay_consistent, run_seeds
+from .validate import DECAY_RTOL, decay_consistent, validate
 
 __all__ = ["validate_design", "run_duration", "INITIAL_STATES"]
 
@@ -44,6 +43,10 @@ INITIAL_STATES = ("positions uniform in [-10, 10], velocities uniform in [-1, 1]
 OUTPUT_DT = 0.05
 #: Factor by which the certified rate must bring the error down within a run.
 DECADES = 1e6
+
+
+def _finite(x):
+    return float(x) if x is not None and math.isfinite(x) else None
 
 
 def run_duration(rate):
@@ -69,25 +72,6 @@ def _alpha_2_23(request, sampling_seeds):
     return worst
 
 
-def _run(request, gains, k, duration):
-    """One seeded run (the seeds of ``sim-validate validate``'s run ``k``)."""
-    sampling_seed, initial_seed = run_seeds(request.seed, k)
-    r, v = random_initial_state(request.network.N, 1, initial_seed)
-    sc = Scenario([request.network], gains, request.tau_m, request.tau_M, duration, OUTPUT_DT,
-                  np.zeros(1), np.zeros(1), LeaderInput.zero(), r, v, seed=sampling_seed)
-    res = simulate(sc)
-    total = res.total_tracking_error()
-    converged = (not res.diverged) and total.size > 0 and bool(np.isfinite(total[-1])) and (
-        total[-1] <= 1e-3 * np.nanmax(total))
-    degree = request.cascade_depth - 1
-    raw = estimate_decay_rate(res.t, total)
-    adjusted = estimate_decay_rate(res.t, total / (1.0 + res.t) ** degree)
-    return {"run": k, "sampling_seed": sampling_seed, "initial_seed": initial_seed,
-            "converged": bool(converged), "diverged_at": res.diverged_at,
-            "measured_rate": raw if math.isfinite(raw) else None,
-            "adjusted_rate": adjusted if math.isfinite(adjusted) else None}
-
-
 def validate_design(request):
     """Simulate the design card's recommended gains (see the module docstring).
 
@@ -108,14 +92,18 @@ def validate_design(request):
     g = request.gains
     gains = Gains(g["theta"], g["lambda"], g["cbar"])
     duration = run_duration(request.certified_rate)
-    runs = [_run(request, gains, k, duration) for k in range(request.runs)]
-    measured = [r["measured_rate"] for r in runs]
-    adjusted = [r["adjusted_rate"] for r in runs]
+    # the runs of ``sim-validate validate`` with the same seeds, in this process
+    report = validate(request.network, gains, request.tau_M, request.tau_m, runs=request.runs,
+                      duration=duration, output_dt=OUTPUT_DT, seed=request.seed, jobs=1,
+                      cascade_depth=request.cascade_depth)
+    runs = report.per_run
+    measured = [_finite(r["decay_rate"]) for r in runs]
+    adjusted = [_finite(r["adjusted_rate"]) for r in runs]
     known = None not in measured and None not in adjusted
     worst = min(measured) if known else None
     worst_adjusted = min(adjusted) if known else None
     threshold = (1.0 - DECAY_RTOL) * request.certified_rate
-    converged = sum(r["converged"] for r in runs)
+    converged = report.passed
     consistent = decay_consistent(request.certified_rate, worst_adjusted) if known else None
     passed = converged == len(runs) and bool(consistent)
     d = request.cascade_depth
@@ -144,5 +132,5 @@ def validate_design(request):
             "passed": bool(passed), "verdict": verdict,
             "failures": [{k: r[k] for k in ("run", "sampling_seed", "initial_seed",
                                             "diverged_at")}
-                         for r in runs if not r["converged"]],
+                         for r in runs if not r["passed"]],
             "alpha_2_23": alpha}

@@ -31,7 +31,7 @@ import math
 import time
 from dataclasses import dataclass, field
 
-from .exceptions import CertificateError, InputError
+from .exceptions import CertificateError
 
 __all__ = ["DesignCard", "GainRow", "ValidationRequest", "design_card", "find_validator",
            "card_status", "decay_time",
@@ -234,17 +234,11 @@ def design_card(network, sampling, example=None, method="wirtinger",
     _step(progress, "tune")
     try:
         card.tune = tune(network, tau_M, tau_m, method, budget, time_limit=time_limit,
-                         progress=progress)
+                         progress=progress, max_tau=True)
     except CertificateError as exc:
         card.tune_error = str(exc)
     if card.tune is not None:
-        _step(progress, "largest certified tau_M of the tuned gains")
-        cert = card.tune.certificate
-        g = card.tune.gains
-        more = certify_network(network, g["theta"], g["lambda"], g["cbar"], tau_M, tau_m,
-                               method, max_tau=True, progress=progress)
-        cert.tau_M_max = more.tau_M_max
-        card.rows.append(GainRow("tuned", dict(g), cert))
+        card.rows.append(GainRow("tuned", dict(card.tune.gains), card.tune.certificate))
     certified = [r for r in card.rows if r.certified and r.certificate.decay_rate is not None]
     if certified:
         card.recommended = max(certified, key=lambda r: r.certificate.decay_rate)
@@ -287,9 +281,3 @@ def decay_time(rate):
     seconds = 1.0 / rate
     return seconds, seconds / SECONDS_PER_YEAR
 
-
-def check_method(method):
-    """Validate a certificate method for the card."""
-    if method not in ("jensen", "wirtinger", "looped"):
-        raise InputError(f"unknown method {method!r} (valid: jensen, wirtinger, looped)")
-    return method

@@ -2,7 +2,7 @@
 
 Every file the three packages write goes through this module:
 
-* :func:`atomic_open` / :func:`atomic_write_text` / :func:`atomic_write_bytes` write into a
+* :func:`atomic_open` / :func:`atomic_write_text` write into a
   temporary file in the destination's own folder and ``os.replace`` it onto the destination only
   when the whole content is written (same folder, so the rename is atomic on POSIX).  An
   exception or a signal in between leaves the destination as it was — the old file or nothing —
@@ -17,7 +17,7 @@ import os
 import tempfile
 from pathlib import Path
 
-__all__ = ["atomic_open", "atomic_write_text", "atomic_write_bytes", "dumps_json",
+__all__ = ["atomic_open", "atomic_write_text", "dumps_json",
            "write_json", "TEMP_PREFIX"]
 
 #: Prefix of the temporary files (hidden, so a folder listing during a write stays clean).
@@ -68,12 +68,6 @@ def atomic_write_text(path, text, encoding="utf-8"):
     """Write ``text`` to ``path`` atomically (see :func:`atomic_open`)."""
     with atomic_open(path, "w", encoding=encoding) as fh:
         fh.write(text)
-
-
-def atomic_write_bytes(path, data):
-    """Write ``data`` to ``path`` atomically (see :func:`atomic_open`)."""
-    with atomic_open(path, "wb") as fh:
-        fh.write(data)
 
 
 def dumps_json(obj, indent=2, **kwargs):

@@ -179,7 +179,7 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
         results.append({"name": comp.name, "states": used.n, "clocks": used.L,
                         "structure": structure_used, "certified": cert.certified,
                         "margin": cert.margin, "status": cert.status,
-                        "solve_seconds": cert.solve_seconds, "same_as": _first(index, u)})
+                        "solve_seconds": cert.solve_seconds, "same_as": index.index(u)})
     certified = all(r["certified"] for r in results)
     margins = [r["margin"] for r in results if r["margin"] is not None]
     out = NetworkCertificate(certified, method, {"theta": theta, "lambda": lam, "cbar": cbar},
@@ -229,11 +229,6 @@ def _depth(network):
     G.add_nodes_from(range(network.N))
     G.add_edges_from((j - 1, i - 1) for j, i, _ in network.edges)
     return int(nx.dag_longest_path_length(nx.condensation(G))) + 1
-
-
-def _first(index, u):
-    """Position of the first block that uses distinct block ``u`` (for ``same_as``)."""
-    return index.index(u)
 
 
 @dataclass
@@ -299,7 +294,7 @@ def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
 
 
 def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
-         time_limit=None, progress=None):
+         time_limit=None, progress=None, max_tau=False):
     """Search (θ, λ, c̄) maximising the certified decay rate at ``τ_M`` (module docstring).
 
     Parameters
@@ -312,6 +307,8 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
         so far is then certified again and returned.
     progress : synth.progress.Progress, optional
         Advanced once per candidate; its status shows the best certified candidate so far.
+    max_tau : bool
+        Also bisect the winner's largest certified τ_M in its final certification.
 
     Raises
     ------
@@ -381,7 +378,7 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
     if progress is not None:
         progress.describe("tune: certifying the winner again")
     cert = certify_network(network, theta, lam, cbar, tau_M, tau_m, method, decay=True,
-                           progress=progress)
+                           max_tau=max_tau, progress=progress)
     if not cert.certified:  # cannot happen unless the solver is not deterministic
         raise CertificateError("tune: the best candidate failed its final certification")
     return TuneResult({"theta": theta, "lambda": lam, "cbar": cbar}, cert.decay_rate, cert,

@@ -15,7 +15,7 @@ import os
 import shutil
 import sys
 
-__all__ = ["Progress", "progress_for", "is_terminal", "NO_PROGRESS"]
+__all__ = ["Progress", "progress_for", "is_terminal"]
 
 
 def is_terminal(stream=None):
@@ -85,11 +85,6 @@ class Progress:
             self.desc = desc
             self._bar.set_description_str(desc)
 
-    def write(self, text):
-        """Print a line above the progress line (stderr), only when enabled."""
-        if self._bar is not None:
-            self._bar.write(text, file=self._bar.fp)
-
     def close(self):
         """Remove the line."""
         if self._bar is not None:
@@ -102,10 +97,6 @@ class Progress:
     def __exit__(self, *exc):
         self.close()
         return False
-
-
-#: A disabled progress line, for library callers that want silence explicitly.
-NO_PROGRESS = Progress("", enabled=False)
 
 
 def progress_for(args, desc, total=None, unit="step"):

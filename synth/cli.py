@@ -21,6 +21,7 @@ after SIGINT/SIGTERM, 1 for an unexpected internal error.  Long computations dra
 line on stderr when it is a terminal (``--quiet`` turns it off).
 """
 
+import os
 import sys
 
 from . import __version__
@@ -36,9 +37,9 @@ from .cliutil import (
 from .exceptions import InputError
 from .fileio import dumps_json
 
-#: Certificate methods of the network commands (``clock`` handles one clock only: it serves the
-#: single-loop benchmarks of :mod:`synth.certify`, not a network with one clock per link).
-NETWORK_METHODS = ("jensen", "wirtinger", "looped")
+#: Certificate methods of the network commands (:data:`synth.netcert.NETWORK_METHODS`; ``clock``
+#: handles one clock only: it serves the single-loop benchmarks of :mod:`synth.certify`).
+NETWORK_METHODS = ("jensen", "wirtinger", "looped", "spectral", "auto")
 
 __all__ = ["get_parser", "main"]
 
@@ -89,8 +90,9 @@ def get_parser():
     gains.add_argument("--analytic-only", action="store_true",
                        help="Theorem 24 (or 29) alone: no certificates, no tuning, no "
                        "simulation (about 1.5 s)")
-    gains.add_argument("--method", default="wirtinger", choices=NETWORK_METHODS,
-                       help="certificate method of the design card (default wirtinger)")
+    gains.add_argument("--method", default="auto", choices=NETWORK_METHODS,
+                       help="certificate method of the design card (default auto: the "
+                       "monolithic wirtinger LMI for small blocks, spectral for large ones)")
     gains.add_argument("--budget", type=_positive_int, default=None, metavar="N",
                        help="tuning candidates of the design card (default 24)")
     gains.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
@@ -115,7 +117,10 @@ def get_parser():
                       help="largest sampling interval (default: the example's own)")
     cert.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
                       help="smallest sampling interval (default: the example's own, else 0)")
-    cert.add_argument("--method", default="wirtinger", choices=NETWORK_METHODS)
+    cert.add_argument("--method", default="auto", choices=NETWORK_METHODS,
+                      help="certificate method (default auto: the monolithic wirtinger LMI for "
+                      "blocks of at most 40 states, the scalable spectral certificate beyond; "
+                      "the report names the method of every block)")
     cert.add_argument("--max-tau-M", action="store_true",
                       help="also report the largest certified tau_M (bisection)")
     cert.add_argument("--decay", action="store_true",
@@ -135,7 +140,11 @@ def get_parser():
                       help="largest sampling interval (default: the example's own)")
     tune.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
                       help="smallest sampling interval (default: the example's own, else 0)")
-    tune.add_argument("--method", default="wirtinger", choices=NETWORK_METHODS)
+    tune.add_argument("--method", default="auto", choices=NETWORK_METHODS,
+                      help="certificate method (default auto, as synth certify)")
+    tune.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
+                      help="worker processes evaluating candidates (default: all cores); the "
+                      "result does not depend on N")
     tune.add_argument("--budget", type=_positive_int, default=24,
                       help="gain triples to evaluate (default 24)")
     tune.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
@@ -327,7 +336,8 @@ def _cmd_tune(args, out):
     sampling = _sampling(args, graphs)
     with progress_for(args, "synth tune", total=args.budget, unit="candidate") as progress:
         result = tune(network, sampling.tau_M, sampling.tau_m, args.method, args.budget,
-                      time_limit=args.time_limit, progress=progress)
+                      time_limit=args.time_limit, progress=progress,
+                      jobs=args.jobs or os.cpu_count() or 1)
     if progress.enabled:
         print(f"synth tune: {result.seconds:.1f} s", file=sys.stderr)
     if args.json:

@@ -191,7 +191,7 @@ def _step(progress, desc):
         progress.describe(desc)
 
 
-def design_card(network, sampling, example=None, method="wirtinger",
+def design_card(network, sampling, example=None, method="auto",
                 budget=DEFAULT_TUNE_BUDGET, time_limit=None, runs=DEFAULT_RUNS, seed=0,
                 validator="default", analytic=None, progress=None):
     """Certify the thesis's gains, tune a certified triple and check the best by simulation.
@@ -202,8 +202,9 @@ def design_card(network, sampling, example=None, method="wirtinger",
     sampling : synth.examples.Sampling
     example : synth.examples.Example, optional
         Supplies the gains the thesis simulates with.
-    method : {"jensen", "wirtinger", "looped"}
-        Certificate method (default wirtinger, as ``synth certify``).
+    method : str
+        Certificate method (:data:`synth.netcert.NETWORK_METHODS`; default auto, as
+        ``synth certify``).
     budget : int
         Tuning candidates.
     time_limit : float, optional

@@ -36,10 +36,28 @@ import numpy as np
 
 from .certify import certify, decay_rate, max_tau_M, ultimate_bound
 from .exceptions import CertificateError, InputError
-from .sampled import consensus_components, consensus_loop
+from .sampled import consensus_components, consensus_loop, link_weights, scc_order
+from .spectral import SPECTRAL_LIMIT
 
 __all__ = ["NetworkCertificate", "certify_network", "TuneResult", "tune", "FULL_LIMIT",
-           "IMPROVEMENT"]
+           "IMPROVEMENT", "NETWORK_METHODS", "check_size", "loop_size"]
+
+#: Methods for a network: the monolithic LMIs of :mod:`synth.certify` (``clock`` handles one
+#: clock only), the scalable certificate of :mod:`synth.spectral`, and ``auto``.
+NETWORK_METHODS = ("jensen", "wirtinger", "looped", "spectral", "auto")
+#: ``auto`` builds the whole loop (dense) only up to this many states (a 600-state loop's
+#: dense matrices take about 10 MB); beyond, every block is certified by ``spectral``.
+DENSE_LOOP_LIMIT = 600
+#: ``auto`` certifies a block with the monolithic ``wirtinger`` LMI up to this many states,
+#: with ``spectral`` beyond: the largest block of the default example has 10 states (the
+#: monolithic LMI is the tighter one there), the cyclic block of a 10-follower random digraph
+#: 48 to 70 states (one monolithic solve 7 to 39 s with a full Lyapunov matrix, and the
+#: per-follower structure infeasible; see :mod:`synth.spectral`).
+AUTO_BLOCK_LIMIT = 40
+#: Largest LMI (rows) of one block a monolithic method accepts: 207 rows took 98 s.
+MONOLITHIC_LIMIT = 300
+#: Largest dense loop (bytes) a monolithic method builds.
+DENSE_BYTES_LIMIT = 2 * 10**9
 
 #: Blocks with at most this many states are retried with an unstructured Lyapunov matrix when
 #: the per-follower structure fails (it cannot represent some cyclic couplings).
@@ -66,7 +84,7 @@ def _distinct(comps):
     """``(unique, index)``: the distinct blocks and, for each block, its unique block's index."""
     seen, unique, index = {}, [], []
     for comp in comps:
-        key = _signature(comp)
+        key = comp.signature() if isinstance(comp, _Block) else _signature(comp)
         if key not in seen:
             seen[key] = len(unique)
             unique.append(comp)
@@ -123,6 +141,155 @@ def _pieces(network, theta, lam, cbar, structure, decompose):
     return system, (comps if comps else [system]), bool(comps and len(comps) > 1)
 
 
+def loop_size(network):
+    """``(n, p)``: states ξ and clocks of the whole loop (2.17)–(2.19), from the graph alone."""
+    links = len(link_weights(network))
+    return 2 * network.N + 2 * links, links
+
+
+def _block_sizes(network, order):
+    """Per strongly connected block: followers and observer links (incoming ones)."""
+    links_of = np.zeros(network.N, dtype=int)
+    for (i, _j) in link_weights(network):
+        links_of[i - 1] += 1
+    return [(len(g), int(sum(links_of[v] for v in g))) for g in order]
+
+
+def check_size(network, method, decompose=True):
+    """Refuse, before anything is allocated, a graph too large for ``method``.
+
+    Monolithic methods: the largest block's LMI (``2N_b + 3L_b`` rows) may have at most
+    :data:`MONOLITHIC_LIMIT` rows, and the dense loop at most :data:`DENSE_BYTES_LIMIT` bytes.
+    ``spectral``: a block may have at most :data:`synth.spectral.SPECTRAL_LIMIT` followers.
+
+    Raises
+    ------
+    InputError
+        One line naming the method, the size and the estimated memory (exit status 2).
+    """
+    order = scc_order(network) if decompose else [list(range(network.N))]
+    sizes = _block_sizes(network, order)
+    n, p = loop_size(network)
+    dense = 8 * (n + p) ** 2 * 3  # flow, and the A/G/E blocks copied into the problem data
+    if method == "spectral" or (method == "auto" and n > DENSE_LOOP_LIMIT):
+        worst = max(f for f, _ in sizes)
+        if worst > SPECTRAL_LIMIT:
+            raise InputError(f"method {method!r}: a strongly connected block of {worst} "
+                             f"followers exceeds the limit of {SPECTRAL_LIMIT} (estimated "
+                             f"memory {48 * worst**2 / 1e9:.1f} GB for its eigendecomposition)")
+        return
+    if method == "auto":
+        return  # small loop: blocks above AUTO_BLOCK_LIMIT go to the spectral method
+    rows = max(2 * f + 3 * links for f, links in sizes)
+    if rows > MONOLITHIC_LIMIT or dense > DENSE_BYTES_LIMIT:
+        raise InputError(f"method {method!r}: the loop has {n} states and {p} clocks, its largest "
+                         f"block an LMI of {rows} rows (limit {MONOLITHIC_LIMIT}); estimated "
+                         f"memory {dense / 1e9:.2g} GB for the dense loop alone — use "
+                         f"--method spectral or auto")
+
+
+@dataclass
+class _Block:
+    """One diagonal block of the (block-triangular) loop, with the method that certifies it."""
+
+    name: str
+    method: str
+    system: object = None       # SampledDataSystem (monolithic methods)
+    data: object = None         # synth.spectral.BlockData (spectral)
+
+    def signature(self):
+        if self.method == "spectral":
+            return "spectral:" + self.data.signature()
+        return self.method + ":" + _signature(self.system)
+
+    def size(self):
+        if self.method == "spectral":
+            return {"followers": len(self.data.nodes), "states": 2 * len(self.data.nodes)
+                    + 2 * self.data.links, "clocks": self.data.links}
+        return {"states": self.system.n, "clocks": self.system.L}
+
+
+def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True):
+    """The loop's blocks, in dependency order, each with its method; and ``decomposed``.
+
+    ``auto``: when the whole loop has at most :data:`DENSE_LOOP_LIMIT` states it is built and
+    split, and each block with at most :data:`AUTO_BLOCK_LIMIT` states goes to the tight
+    monolithic ``wirtinger`` LMI, larger ones to ``spectral``; a larger loop is never built
+    (every block ``spectral``).
+    """
+    from .spectral import block_data
+
+    n, _ = loop_size(network)
+    order = scc_order(network) if decompose else [list(range(network.N))]
+    names = [f"agents {', '.join(str(a + 1) for a in g)}" if len(g) <= 8 else
+             f"{len(g)} agents ({g[0] + 1}, ..., {g[-1] + 1})" for g in order]
+    if method == "spectral" or (method == "auto" and n > DENSE_LOOP_LIMIT):
+        blocks = [_Block(name, "spectral", data=block_data(network, g))
+                  for name, g in zip(names, order)]
+        return blocks, len(blocks) > 1
+    system, comps, decomposed = _pieces(network, theta, lam, cbar, structure, decompose)
+    if not decomposed:
+        order, names = [list(range(network.N))], ["the whole loop"]
+    blocks = []
+    for comp, g, name in zip(comps, order, names):
+        if method == "auto":
+            if comp.n <= AUTO_BLOCK_LIMIT:
+                blocks.append(_Block(name, "wirtinger", system=comp))
+            else:
+                blocks.append(_Block(name, "spectral", data=block_data(network, g)))
+        else:
+            blocks.append(_Block(name, method, system=comp))
+    return blocks, decomposed
+
+
+def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0):
+    """``(certified, margin, status, extra)`` for one block at ``(τ_M, α)``."""
+    from .spectral import certify_block
+
+    if block.method == "spectral":
+        c = certify_block(block.data, theta, lam, cbar, tau_M, alpha)
+        extra = {"structure": "modal", "kappa": c.kappa,
+                 "checked": {k: v for k, v in c.checks.items() if k != "failed"}}
+        return c.certified, c.margin, c.status, extra
+    comp = block.system
+    cert = certify(comp, tau_M, tau_m, block.method, alpha)
+    structure_used = "agent" if comp.blocks is not None else "full"
+    if not cert.certified and comp.blocks is not None and comp.n <= FULL_LIMIT:
+        full = dataclasses.replace(comp, blocks=None, supports=None)
+        retry = certify(full, tau_M, tau_m, block.method, alpha)
+        if retry.certified:
+            block.system, cert, structure_used = full, retry, "full"
+    return cert.certified, cert.margin, cert.status, {"structure": structure_used}
+
+
+def _block_rate(block, theta, lam, cbar, tau_M, tau_m, rel_tol=2e-2, lower=None,
+                progress=None):
+    from .spectral import block_decay_rate
+
+    if block.method == "spectral":
+        return block_decay_rate(block.data, theta, lam, cbar, tau_M, rel_tol, lower,
+                                progress)[0]
+    return decay_rate(block.system, tau_M, tau_m, block.method, rel_tol=rel_tol, lower=lower,
+                      progress=progress)[0]
+
+
+def _block_max_tau(block, theta, lam, cbar, tau_M, tau_m, certified, progress=None):
+    from .spectral import block_max_tau
+
+    if block.method == "spectral":
+        return block_max_tau(block.data, theta, lam, cbar, progress=progress)[0]
+    return max_tau_M(block.system, tau_m, block.method, rel_tol=5e-3,
+                     start=tau_M if certified else None, progress=progress)[0]
+
+
+def _method_label(method, blocks):
+    if method != "auto":
+        return method
+    used = sorted({b.method for b in blocks})
+    counts = ", ".join(f"{m} for {sum(b.method == m for b in blocks)} block(s)" for m in used)
+    return f"auto ({counts})"
+
+
 def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirtinger",
                     decay=False, max_tau=False, delta0=None, structure="agent",
                     decompose=True, progress=None):
@@ -133,13 +300,17 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
     network : Network
     theta, lam, cbar : float
     tau_M, tau_m : float
-    method : {"jensen", "wirtinger", "looped"}
+    method : {"jensen", "wirtinger", "looped", "spectral", "auto"}
+        A monolithic LMI of :mod:`synth.certify` per block, the scalable certificate of
+        :mod:`synth.spectral`, or ``auto`` (by size: see :func:`_blocks`; the report names
+        the method of every block).
     decay : bool
         Also compute the largest certified decay rate (bisection).
     max_tau : bool
         Also compute the largest certified τ_M (bisection).
     delta0 : float, optional
-        Leader-input bound: also certify an ultimate bound on ``Σ ||e_i||``.
+        Leader-input bound: also certify an ultimate bound on ``Σ ||e_i||`` (monolithic
+        methods only: with ``spectral`` blocks the bound is reported as not certified).
     structure : {"agent", "full"}
         Structure of the Lyapunov matrix (see :func:`synth.sampled.consensus_loop`).
     decompose : bool
@@ -151,38 +322,36 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
     -------
     NetworkCertificate
     """
-    if method not in ("jensen", "wirtinger", "looped"):
-        raise ValueError(f"unknown method {method!r} for a network (valid: jensen, wirtinger, "
-                         "looped)")
+    if method not in NETWORK_METHODS:
+        raise ValueError(f"unknown method {method!r} for a network (valid: "
+                         f"{', '.join(NETWORK_METHODS)})")
+    check_size(network, method, decompose)
     start = time.perf_counter()
-    system, comps, decomposed = _pieces(network, theta, lam, cbar, structure, decompose)
-    unique, index = _distinct(comps)
-    for comp in unique:
-        if method == "looped" and comp.L > 3:
+    blocks, decomposed = _blocks(network, theta, lam, cbar, method, structure, decompose)
+    unique, index = _distinct(blocks)
+    for blk in unique:
+        if blk.method == "looped" and blk.system.L > 3:
             raise InputError(f"method 'looped' handles at most 3 clocks per block; a block of "
-                             f"{comp.name} has {comp.L} (use 'wirtinger')")
-    done = []  # per distinct block: (block used, its certificate, structure)
-    for k, comp in enumerate(unique):
+                             f"{blk.system.name} has {blk.system.L} (use 'wirtinger')")
+    done = []  # per distinct block: (certified, margin, status, extra, seconds)
+    for k, blk in enumerate(unique):
         if progress is not None:
-            progress.update(1, status=f"block {k + 1}/{len(unique)}: certify")
-        cert = certify(comp, tau_M, tau_m, method)
-        structure_used = "agent" if comp.blocks is not None else "full"
-        if not cert.certified and comp.blocks is not None and comp.n <= FULL_LIMIT:
-            full = dataclasses.replace(comp, blocks=None, supports=None)
-            retry = certify(full, tau_M, tau_m, method)
-            if retry.certified:
-                comp, cert, structure_used = full, retry, "full"
-        done.append((comp, cert, structure_used))
+            progress.update(1, status=f"block {k + 1}/{len(unique)}: certify ({blk.method})")
+        t0 = time.perf_counter()
+        ok, margin, status, extra = _certify_block(blk, theta, lam, cbar, tau_M, tau_m)
+        done.append((ok, margin, status, extra, time.perf_counter() - t0))
     results = []
-    for comp, u in zip(comps, index):
-        used, cert, structure_used = done[u]
-        results.append({"name": comp.name, "states": used.n, "clocks": used.L,
-                        "structure": structure_used, "certified": cert.certified,
-                        "margin": cert.margin, "status": cert.status,
-                        "solve_seconds": cert.solve_seconds, "same_as": index.index(u)})
+    for blk, u in zip(blocks, index):
+        ok, margin, status, extra, seconds = done[u]
+        row = {"name": blk.name, "method": unique[u].method, **unique[u].size(),
+               "certified": ok, "margin": margin, "status": status, "solve_seconds": seconds,
+               "same_as": index.index(u)}
+        row.update(extra)
+        results.append(row)
     certified = all(r["certified"] for r in results)
     margins = [r["margin"] for r in results if r["margin"] is not None]
-    out = NetworkCertificate(certified, method, {"theta": theta, "lambda": lam, "cbar": cbar},
+    out = NetworkCertificate(certified, _method_label(method, unique),
+                             {"theta": theta, "lambda": lam, "cbar": cbar},
                              tau_M, tau_m, min(margins) if certified and margins else None, 0.0,
                              decomposed, results,
                              status="certified" if certified else next(
@@ -190,32 +359,32 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
                              cascade_depth=_depth(network) if decomposed else 1)
     if decay and certified:
         rates = []
-        for k, (comp, _, _) in enumerate(done):
+        for k, blk in enumerate(unique):
             if progress is not None:
-                progress.describe(f"decay rate, block {k + 1}/{len(done)}")
-            rate, _ = decay_rate(comp, tau_M, tau_m, method, progress=progress)
+                progress.describe(f"decay rate, block {k + 1}/{len(unique)}")
+            rate = _block_rate(blk, theta, lam, cbar, tau_M, tau_m, progress=progress)
             rates.append(rate if rate is not None else 0.0)
         for r, u in zip(results, index):
             r["decay_rate"] = rates[u]
         out.decay_rate = min(rates)
     if max_tau:
         taus = []
-        for k, (comp, cert, _) in enumerate(done):
+        for k, blk in enumerate(unique):
             if progress is not None:
-                progress.describe(f"largest tau_M, block {k + 1}/{len(done)}")
-            tau, _ = max_tau_M(comp, tau_m, method, rel_tol=5e-3,
-                               start=tau_M if cert.certified else None, progress=progress)
+                progress.describe(f"largest tau_M, block {k + 1}/{len(unique)}")
+            tau = _block_max_tau(blk, theta, lam, cbar, tau_M, tau_m, done[k][0], progress)
             taus.append(tau if tau is not None else 0.0)
         for r, u in zip(results, index):
             r["tau_M_max"] = taus[u]
         out.tau_M_max = min(taus) if taus else None
     if delta0 is not None:
         out.delta0 = float(delta0)
-        if certified:
+        if certified and all(b.method != "spectral" for b in unique):
             if progress is not None:
                 progress.describe("ultimate bound")
-            bound, _ = ultimate_bound(system, tau_M, delta0, tau_m,
-                                      method if method != "looped" else "wirtinger")
+            system = consensus_loop(network, theta, lam, cbar, structure)
+            mono = method if method in ("jensen", "wirtinger") else "wirtinger"
+            bound, _ = ultimate_bound(system, tau_M, delta0, tau_m, mono)
             out.ultimate_bound = bound
     out.solve_seconds = time.perf_counter() - start
     return out
@@ -276,29 +445,61 @@ def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
     """The certified rate of a candidate if it beats ``best`` by :data:`IMPROVEMENT`, else
     ``None`` (it may still be certified), or ``-1.0`` when it is not even stable-certified
     (only decided when ``best < 0``)."""
-    comps = _pieces(network, theta, lam, cbar, "agent", True)[1]
-    unique, _ = _distinct(comps)
+    blocks = _blocks(network, theta, lam, cbar, method)[0]
+    unique, _ = _distinct(blocks)
     if best >= 0:
         target = best * (1 + IMPROVEMENT) if best > 0 else 1e-6
-        for comp in unique:  # cheap question first: does every block certify the target?
-            if not certify(comp, tau_M, tau_m, method, target).certified:
+        for blk in unique:  # cheap question first: does every block certify the target?
+            if not _certify_block(blk, theta, lam, cbar, tau_M, tau_m, target)[0]:
                 return None
-        rates = [decay_rate(c, tau_M, tau_m, method, rel_tol=0.1, lower=target)[0]
-                 for c in unique]
+        rates = [_block_rate(b, theta, lam, cbar, tau_M, tau_m, rel_tol=0.1, lower=target)
+                 for b in unique]
     else:
-        rates = [decay_rate(c, tau_M, tau_m, method, rel_tol=0.1)[0] for c in unique]
+        rates = [_block_rate(b, theta, lam, cbar, tau_M, tau_m, rel_tol=0.1) for b in unique]
         if any(r is None for r in rates):
             return -1.0
     rates = [r or 0.0 for r in rates]
     return min(rates)
 
 
+def _beats_args(args):
+    return _beats(*args)
+
+
+_UNSET = object()
+
+
+def _pool(jobs):
+    """A pool of ``jobs`` worker processes (None for one job).
+
+    The workers come from a fork server (a fresh single-threaded process), not from forking
+    this one: a fork taken while the solver's or BLAS's threads hold locks deadlocks the child
+    (measured: the workers of a plain fork hung after the first solve).
+    """
+    if jobs <= 1:
+        return None
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    return ProcessPoolExecutor(max_workers=jobs,
+                               mp_context=multiprocessing.get_context("forkserver"))
+
+
 def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
-         time_limit=None, progress=None, max_tau=False):
+         time_limit=None, progress=None, max_tau=False, jobs=1):
     """Search (θ, λ, c̄) maximising the certified decay rate at ``τ_M`` (module docstring).
 
     Parameters
     ----------
+    method : str
+        One of :data:`NETWORK_METHODS`.
+    jobs : int
+        Worker processes.  With more than one, the (up to 6) neighbours of a pattern-search
+        step are evaluated at once, all against the best rate at the start of the step; the
+        step then takes the first improving neighbour in the fixed order, exactly as the
+        one-process search does (whose evaluations of the neighbours before that one see the
+        same best rate).  Neighbours evaluated beyond it are discarded, so the result, the
+        list of evaluated candidates and the budget count do not depend on ``jobs``.
     budget : int
         Number of gain triples evaluated.
     start : (θ, λ, c̄), optional
@@ -315,6 +516,12 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
     CertificateError
         When no candidate could be certified (exit status 3 on the command line).
     """
+    if method not in NETWORK_METHODS:
+        raise ValueError(f"unknown method {method!r} for a network (valid: "
+                         f"{', '.join(NETWORK_METHODS)})")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise InputError(f"jobs must be an integer >= 1, got {jobs!r}")
+    check_size(network, method)
     t0 = time.perf_counter()
     theta0, lam0, cbar0 = start or (1.3 / tau_M, 0.13 / tau_M, 1.0)
     point = [math.log(theta0), math.log(lam0 / theta0), math.log(cbar0)]
@@ -331,12 +538,16 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
             return True
         return False
 
-    def score(u):
-        key = tuple(round(v, 6) for v in u)
+    def key_of(u):
+        return tuple(round(v, 6) for v in u)
+
+    def score(u, rate=_UNSET):
+        key = key_of(u)
         if key in cache:
             return cache[key]
         theta, lam, cbar = gains_of(u)
-        rate = _beats(network, theta, lam, cbar, tau_M, tau_m, method, state["best"])
+        if rate is _UNSET:
+            rate = _beats(network, theta, lam, cbar, tau_M, tau_m, method, state["best"])
         evaluated.append({"theta": theta, "lambda": lam, "cbar": cbar, "decay_rate": rate})
         value = -math.inf if rate is None else rate
         cache[key] = value
@@ -350,27 +561,47 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
 
     best = score(point)
     step = [0.5, 0.5, 0.5]
-    while max(step) > 0.05:
-        if len(evaluated) >= budget:
-            state["stopped"] = "budget"
-            break
-        if out_of_time():
-            break
-        improved = False
-        for k in range(3):
-            for sign in (1, -1):
-                if len(evaluated) >= budget or out_of_time():
+    pool = _pool(jobs)
+    try:
+        while max(step) > 0.05:
+            if len(evaluated) >= budget:
+                state["stopped"] = "budget"
+                break
+            if out_of_time():
+                break
+            improved = False
+            cands = []
+            for k in range(3):
+                for sign in (1, -1):
+                    cand = list(point)
+                    cand[k] += sign * step[k]
+                    if not (k == 1 and cand[1] > math.log(0.9)):
+                        cands.append(cand)
+            speculative = {}
+            if pool is not None:  # evaluate the step's new neighbours at once (see ``jobs``)
+                fresh, seen = [], set()
+                for cand in cands:
+                    key = key_of(cand)
+                    if key not in cache and key not in seen:
+                        seen.add(key)
+                        fresh.append(cand)
+                fresh = fresh[:max(budget - len(evaluated), 0)]
+                args = [(network, *gains_of(c), tau_M, tau_m, method, state["best"])
+                        for c in fresh]
+                for cand, rate in zip(fresh, pool.map(_beats_args, args)):
+                    speculative[key_of(cand)] = rate
+            for cand in cands:
+                if len(evaluated) >= budget or (pool is None and out_of_time()):
                     break
-                cand = list(point)
-                cand[k] += sign * step[k]
-                if k == 1 and cand[1] > math.log(0.9):
-                    continue
-                val = score(cand)
+                val = score(cand, speculative.get(key_of(cand), _UNSET))
                 if val > best:
                     best, point, improved = val, cand, True
                     break
-        if not improved:
-            step = [s / 2 for s in step]
+            if not improved:
+                step = [s / 2 for s in step]
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
     if best < 0:
         raise CertificateError(f"tune: none of the {len(evaluated)} gain triples tried could be "
                                f"certified at tau_M = {tau_M:g} s ({state['stopped']})")

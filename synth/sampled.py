@@ -38,7 +38,7 @@ import numpy as np
 from .exceptions import InputError
 
 __all__ = ["SampledDataSystem", "zoh_loop", "consensus_loop", "lift", "subsystem", "link_weights",
-           "cascade_components", "consensus_components"]
+           "cascade_components", "consensus_components", "scc_order"]
 
 
 @dataclass
@@ -329,18 +329,25 @@ def cascade_components(system, agent_states, agent_clocks, order):
     return comps
 
 
-def consensus_components(network, system):
-    """The strongly connected components of ``network``'s follower graph, in dependency order,
-    as diagonal blocks of the consensus loop ``system`` (see :func:`cascade_components`)."""
+def scc_order(network):
+    """The strongly connected components of ``network``'s follower graph (0-based followers,
+    each sorted), in an order where every component depends only on earlier ones."""
     import networkx as nx
 
-    N = network.N
     G = nx.DiGraph()
-    G.add_nodes_from(range(N))
+    G.add_nodes_from(range(network.N))
     for j, i, _ in network.edges:
         G.add_edge(j - 1, i - 1)
     cond = nx.condensation(G)
-    order = [sorted(cond.nodes[c]["members"]) for c in nx.topological_sort(cond)]
+    return [sorted(cond.nodes[c]["members"]) for c in nx.topological_sort(cond)]
+
+
+def consensus_components(network, system):
+    """The strongly connected components of ``network``'s follower graph, in dependency order
+    (:func:`scc_order`), as diagonal blocks of the consensus loop ``system`` (see
+    :func:`cascade_components`)."""
+    N = network.N
+    order = scc_order(network)
     links = sorted(link_weights(network))
     agent_states = [np.r_[np.arange(2 * i, 2 * i + 2),
                           np.concatenate([np.arange(2 * N + 2 * k, 2 * N + 2 * k + 2)

@@ -47,7 +47,8 @@ def _periodic_rate(network, gains, h):
 def test_certified_object(default_json):
     c = default_json["certified"]
     assert set(c) >= {"gains", "method", "margin", "decay_rate", "tau_M_max", "verified"}
-    assert c["verified"] is True and c["method"] == "wirtinger" and c["margin"] > 1e-9
+    assert c["verified"] is True and c["margin"] > 1e-9
+    assert c["method"] == "auto (wirtinger for 6 block(s))"  # every block is small
     assert c["tau_M_max"] >= 0.1  # certified at the example's tau_M
     # usable: a time constant of seconds, not Theorem 24's 1,300 years
     assert c["decay_rate"] > 0.5

@@ -76,6 +76,7 @@ from synth.cliutil import (
 )
 from synth.exceptions import InputError
 from synth.fileio import TEMP_PREFIX, atomic_open, dumps_json
+from synth.netcert import NETWORK_METHODS
 from synth.progress import progress_for
 
 __all__ = ["get_parser", "main"]
@@ -141,9 +142,8 @@ def get_parser():
                      help="skip the Theorem 24 region and the (2.23) check")
     val.add_argument("--no-certificate", action="store_true",
                      help="skip the certificate engine (sampled-data LMI) and its decay rate")
-    val.add_argument("--method", choices=("jensen", "wirtinger", "looped"),
-                     default="wirtinger", help="method of the certificate engine (default "
-                     "wirtinger, as synth certify)")
+    val.add_argument("--method", choices=NETWORK_METHODS, default="auto",
+                     help="method of the certificate engine (default auto, as synth certify)")
     val.add_argument("--json", action="store_true")
     add_quiet(val)
     val.set_defaults(handler=_cmd_validate)

@@ -4,10 +4,16 @@
 (:func:`synth.sampled.consensus_loop`), splits it along the strongly connected components of
 the follower graph when it is block-triangular (:func:`synth.sampled.consensus_components`; a
 directed acyclic graph such as Figure 2.3 splits into one small block per follower), and
-certifies every block with a method of :mod:`synth.certify`.  The whole loop is certified when
-every block is; its certified decay rate is the smallest block rate (any smaller rate holds for
-the cascade) and its largest certified ``τ_M`` the smallest block value.  The ultimate bound for a
-bounded leader input is certified on the whole loop.
+certifies every block with a method of :mod:`synth.certify` (one monolithic LMI over the block's
+states and clocks) or with the scalable certificate of :mod:`synth.spectral` (one link LMI and
+one small LMI per eigenvalue of the block's H; it never forms the loop's matrices).  ``auto``
+chooses by size (:func:`_blocks`) and the report names the method of every block: the
+monolithic LMI is the tighter one on small blocks (it certifies τ_M = 0.04 s on the cyclic block
+of a 10-follower random digraph whose periodic limit is 0.075 s, where the spectral certificate
+reaches 0.012 s), but one solve of it costs 6-17 s there and it cannot reach fleets.  The whole
+loop is certified when every block is; its certified decay rate is the smallest block rate
+(any smaller rate holds for the cascade) and its largest certified ``τ_M`` the smallest block
+value.  The ultimate bound for a bounded leader input is certified on the whole loop.
 
 :func:`tune` searches (θ, λ, c̄) for the largest certified decay rate: a pattern search in
 ``(log θ, log(λ/θ), log c̄)`` from ``θ = 1.3/τ_M``, ``λ = 0.1 θ``, ``c̄ = 1`` with steps that halve
@@ -60,8 +66,11 @@ MONOLITHIC_LIMIT = 300
 DENSE_BYTES_LIMIT = 2 * 10**9
 
 #: Blocks with at most this many states are retried with an unstructured Lyapunov matrix when
-#: the per-follower structure fails (it cannot represent some cyclic couplings).
-FULL_LIMIT = 80
+#: the per-follower structure fails (on cyclic blocks it is often infeasible even for the
+#: continuous-time loop, see :mod:`synth.spectral`).  One solve with a full matrix took 6-17 s
+#: for 48 states and 39 s for 70 (Clarabel factors the dense PSD block of its KKT system); the
+#: 10-follower random digraphs of the scaling benchmark have blocks of up to 88 states.
+FULL_LIMIT = 120
 #: A tuning candidate replaces the best one only when it certifies a rate this much larger
 #: (relative): below the 10 % resolution of the scoring bisection a "gain" is noise.
 IMPROVEMENT = 0.02
@@ -309,8 +318,9 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
     max_tau : bool
         Also compute the largest certified τ_M (bisection).
     delta0 : float, optional
-        Leader-input bound: also certify an ultimate bound on ``Σ ||e_i||`` (monolithic
-        methods only: with ``spectral`` blocks the bound is reported as not certified).
+        Leader-input bound: also certify an ultimate bound on ``Σ ||e_i||`` (with a
+        monolithic method on the whole loop, or, when a block is ``spectral``, with
+        :func:`synth.spectral.ultimate_bound` on the whole network).
     structure : {"agent", "full"}
         Structure of the Lyapunov matrix (see :func:`synth.sampled.consensus_loop`).
     decompose : bool
@@ -379,13 +389,18 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
         out.tau_M_max = min(taus) if taus else None
     if delta0 is not None:
         out.delta0 = float(delta0)
-        if certified and all(b.method != "spectral" for b in unique):
+        if certified:
             if progress is not None:
                 progress.describe("ultimate bound")
-            system = consensus_loop(network, theta, lam, cbar, structure)
-            mono = method if method in ("jensen", "wirtinger") else "wirtinger"
-            bound, _ = ultimate_bound(system, tau_M, delta0, tau_m, mono)
-            out.ultimate_bound = bound
+            if all(b.method != "spectral" for b in unique):
+                system = consensus_loop(network, theta, lam, cbar, structure)
+                mono = method if method in ("jensen", "wirtinger") else "wirtinger"
+                out.ultimate_bound, _ = ultimate_bound(system, tau_M, delta0, tau_m, mono)
+            else:  # the whole network as one spectral block (synth.spectral.ultimate_bound)
+                from .spectral import ultimate_bound as spectral_bound
+
+                out.ultimate_bound, _ = spectral_bound(network, theta, lam, cbar, tau_M,
+                                                       delta0, progress)
     out.solve_seconds = time.perf_counter() - start
     return out
 

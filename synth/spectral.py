@@ -106,7 +106,8 @@ from .exceptions import InputError
 __all__ = ["LinkCertificate", "ModeCertificate", "BlockCertificate", "link_matrices",
            "certify_link", "verify_link", "mode_matrices", "mode_gains", "block_data",
            "certify_block", "verify_block", "residual_bound", "block_max_tau", "block_decay_rate",
-           "periodic_limit", "MODE_MARGIN", "SPECTRAL_LIMIT"]
+           "periodic_limit", "ultimate_bound", "observer_l1_gains", "MODE_MARGIN",
+           "SPECTRAL_LIMIT"]
 
 #: Relative margin the verification demands of every LMI (as in :mod:`synth.certify`).
 VERIFY_TOLERANCE = 1e-9
@@ -193,7 +194,8 @@ def _link_problem():
     par["pen"] = cp.Parameter(nonneg=True)
     Jx, Jz, Jv = np.eye(4)[:2], np.eye(4)[2:3], np.eye(4)[3:4]
     He = Jx.T @ P @ par["Mx"]
-    X = (He + He.T + par["two_alpha"] * (Jx.T @ P @ Jx) + Wz * par["MzMz"] - par["pen"] * Wz * (Jz.T @ Jz) + par["CyCy"] - g2 * (Jv.T @ Jv))
+    X = (He + He.T + par["two_alpha"] * (Jx.T @ P @ Jx) + Wz * par["MzMz"]
+         - par["pen"] * Wz * (Jz.T @ Jz) + par["CyCy"] - g2 * (Jv.T @ Jv))
     cons = [P >> 1e-6 * np.eye(2), (X + X.T) / 2 << -1e-8 * np.eye(4)]
     prob = cp.Problem(cp.Minimize(g2), cons)
     _LINK_PROBLEM["p"] = (prob, P, Wz, g2, par)
@@ -208,8 +210,9 @@ def certify_link(theta, lam, tau_M, alpha=0.0):
     LinkCertificate or None
         None when the solver finds no certificate or its solution fails the verification.
     """
-    import cvxpy as cp
     import warnings
+
+    import cvxpy as cp
 
     Mx, Mz, Cy = link_matrices(theta, lam)
     prob, P, Wz, g2, par = _link_problem()
@@ -350,8 +353,9 @@ class ModeCertificate:
 
 def certify_mode(mu, theta, lam, cbar, alpha, g2):
     """Solve condition 2 for one mode; the Hermitian ``X`` or None."""
-    import cvxpy as cp
     import warnings
+
+    import cvxpy as cp
 
     prob, X, A0, Bh, Q, two_alpha = _mode_problem()
     Ahat, Bhat, Cr = mode_matrices(mu, theta, lam, cbar)
@@ -759,3 +763,72 @@ def periodic_limit(block, theta, lam, cbar, hmax=2.0, steps=400):
             if np.max(np.abs(np.linalg.eigvals(expm(M * h)[:n, :n]))) >= 1:
                 return float(h)
     return math.inf
+
+
+# ------------------------------------------------------------------------- ultimate bound
+def observer_l1_gains(theta, lam):
+    """``(β_K, β_B)``: the L1 norms of ``K e^{A_o t} B`` and ``B^T e^{A_o t} B``.
+
+    ``(sI - A_o)^{-1} B = [1; s + 2θ]/(s + θ)²`` has the impulse response
+    ``[t; 1 + θ t] e^{-θ t}``, non-negative, so the L1 norms are the integrals:
+    ``β_B = ∫ (1 + θt) e^{-θt} dt = 2/θ`` and ``β_K = λ²/θ² + 2λ · 2/θ``.
+    """
+    return lam**2 / theta**2 + 4 * lam / theta, 2.0 / theta
+
+
+def ultimate_bound(network, theta, lam, cbar, tau_M, delta0, progress=None):
+    """A certified bound on ``limsup Σ_i ||e_i(t)||`` for a leader input ``|u_0(t)| <= δ0``.
+
+    The whole network is one block (the cascade is not used: its blocks' bounds would have to
+    be chained).  With ``u_0`` the rewrite of the module docstring gains the leader's filter
+    ``φ̇_0 = A_o φ_0 - B u_0`` (``ε_l = φ_0 + δ_l`` on the leader links), so
+    ``ė_i`` gets ``-B u_0``, ``u_i`` gets ``c̄ b_i K φ_0`` and the leader links the input
+    ``r_l = -B^T φ_0``; pointwise ``|K φ_0| <= β_K δ0`` and ``|B^T φ_0| <= β_B δ0``
+    (:func:`observer_l1_gains`).  With a certificate at rate α, Young's inequality on the
+    network's input terms (``2 Re x^* X g <= α x^* X x + g^* X g / α``) and the link
+    inequalities (which hold for any input r) give ``V̇ + αV <= M δ0²`` with
+    ``M = n_c^{-2} α^{-1} Σ_k ||X_k|| (|(V^{-1} 1)_k| + √2 c̄ β_K |(V^{-1} b)_k|)²
+    + γ² β_B² Σ_i b_i``; so ``limsup V <= M δ0²/α`` and, from
+    ``||e||² <= ||V||² n_c² V / min_k λ_min(X_k)``,
+    ``limsup Σ_i ||e_i|| <= sqrt(N) ||V|| n_c sqrt(M / (α min_k λ_min(X_k))) δ0``.
+
+    Returns
+    -------
+    bound : float or None
+        None when no positive decay rate is certified for the whole network at ``τ_M``.
+    rate : float or None
+        The certified rate α used.
+    """
+    if not (np.isfinite(delta0) and delta0 >= 0):
+        raise InputError(f"delta0 must be finite and >= 0, got {delta0!r}")
+    block = block_data(network, range(network.N))
+    rate, cert = block_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=0.1,
+                                  progress=progress)
+    if not rate or cert is None or not cert.certified:
+        return None, None
+    H = block.H
+    if np.array_equal(H, H.T):
+        mu, V = np.linalg.eigh(H)
+        mu = mu.astype(complex)
+    else:
+        mu, V = np.linalg.eig(H)
+    V = V / np.linalg.norm(V, axis=0)
+    Vinv = np.linalg.inv(V)
+    n_c = float(np.linalg.norm(Vinv * np.sqrt(block.c)[None, :], 2))
+    c1 = Vinv @ np.ones(network.N)
+    cb = Vinv @ np.asarray(network.pinning, dtype=float)
+    table = {(float(m.real), float(m.imag)): X for m, X in cert.modes}
+    beta_K, beta_B = observer_l1_gains(theta, lam)
+    total, lam_min = 0.0, math.inf
+    for k, m in enumerate(mu):
+        key = (float(m.real), float(m.imag))
+        X = table[key] if key in table else table[(key[0], -key[1])].conj()
+        X = (X + X.conj().T) / 2
+        eig = np.linalg.eigvalsh(X)
+        lam_min = min(lam_min, float(eig[0]))
+        total += float(eig[-1]) * (abs(c1[k]) + math.sqrt(2) * cbar * beta_K * abs(cb[k])) ** 2
+    alpha = cert.alpha
+    M = total / (n_c**2 * alpha) + cert.link.gamma**2 * beta_B**2 * float(np.sum(network.pinning))
+    bound = (math.sqrt(network.N) * float(np.linalg.norm(V, 2)) * n_c
+             * math.sqrt(M / (alpha * lam_min)) * delta0)
+    return bound, alpha

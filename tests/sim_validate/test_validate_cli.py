@@ -104,7 +104,7 @@ def test_certificate_engine_and_theorem24_region_are_separate(capsys, fig23):
     assert "certified" not in d  # no field that does not say which certificate it is
     c, r = d["certificate"], d["theorem24_region"]
     engine = certify_network(fig23, 13.0, 1.2, 1.0, 0.1, 0.01, decay=True)
-    assert c["engine"] == "sampled-data LMI" and c["method"] == "wirtinger"
+    assert c["engine"] == "sampled-data LMI" and c["method"] == "auto (wirtinger for 6 block(s))"
     assert c["certified"] is engine.certified is True  # computed by the engine, not typed
     assert c["margin"] == engine.margin and c["decay_rate"] == engine.decay_rate
     # the rate compared with the certified one: Σ||e_i|| with the cascade's transient
@@ -121,7 +121,8 @@ def test_certificate_engine_and_theorem24_region_are_separate(capsys, fig23):
     # the human report says the same in words
     code, out, _ = run(capsys, "validate", "thesis-fig-2.3", *GAINS, *SHORT, "--jobs", "1")
     assert code == 0
-    assert "certificate engine (sampled-data LMI, wirtinger): certified" in out
+    assert ("certificate engine (sampled-data LMI, auto (wirtinger for 6 block(s))): certified"
+            in out)
     assert f"certified decay rate {engine.decay_rate:.4g} 1/s" in out and "consistent" in out
     assert "Theorem 24 region (2.20)-(2.22): outside" in out and "not checked" in out
 

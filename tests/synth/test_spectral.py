@@ -86,7 +86,8 @@ def test_mode_transfer_matches_its_closed_form():
         A, B, C = mode_matrices(mu, theta, lam, cbar)
         for s in (0.7j - 0.1, 3.0j, 40.0j - 0.3):
             T = (C @ np.linalg.solve(s * np.eye(6) - A, B))[0, 0]
-            q = (2 * lam * s + lam**2) / s**2 - (lam**2 + 2 * lam * (s + 2 * theta)) / (s + theta)**2
+            q = ((2 * lam * s + lam**2) / s**2
+                 - (lam**2 + 2 * lam * (s + 2 * theta)) / (s + theta)**2)
             kl = (lam**2 * (2 * theta * s + theta**2) + 2 * lam * theta**2 * s) / (s + theta)**2
             closed = cbar * (s + 2 * theta) / (s + theta)**2 * kl / (1 + cbar * mu * q)
             assert abs(T - closed) <= 1e-10 * abs(closed)
@@ -147,7 +148,7 @@ def test_spectral_never_certifies_an_unstable_periodic_pattern(case, gains):
         return
     assert cert.certified and verify_block(block, theta, lam, cbar, cert)[0]
     system = consensus_loop(net, theta, lam, cbar)
-    for phases in ([0.0] * system.L, [0.5 * tau * (l % 2) for l in range(system.L)]):
+    for phases in ([0.0] * system.L, [0.5 * tau * (k % 2) for k in range(system.L)]):
         assert monodromy_radius(system, tau, phases) < 1
     assert tau <= periodic_limit(block, theta, lam, cbar, 2.0, 2000)
 
@@ -300,3 +301,36 @@ def test_cli_refuses_a_graph_too_large_for_the_method(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert code == 2 and len(err) == 1
     assert "method 'wirtinger'" in err[0] and "3602 states" in err[0] and "GB" in err[0]
+
+
+def test_ultimate_bound_holds_along_a_sampled_trajectory():
+    """The spectral ultimate bound for |u0| <= 1 on an undirected 4-path, (8, 0.8, 1),
+    τ_M = 0.01 s, against the exact sampled trajectory (synchronous period 0.01 s, one of the
+    sampling sequences it covers) driven by u0 = +1 then a square wave: Σ||e_i|| stays below
+    it (the simulated plateau is about 47; the bound is conservative, several hundred)."""
+    from synth.spectral import ultimate_bound
+
+    net = undirected_path(4)
+    bound, rate = ultimate_bound(net, 8.0, 0.8, 1.0, 0.01, 1.0)
+    assert bound is not None and rate > 0
+    system = consensus_loop(net, 8.0, 0.8, 1.0)
+    n, p = system.n, system.p
+    M = np.zeros((n + p + 1, n + p + 1))
+    M[:n + p, :n + p] = system.flow
+    M[:n, -1] = system.D[:, 0]
+    Phi = expm(M * 0.01)
+    J = np.eye(n + p + 1)
+    J[n:n + p, n:n + p] = 0.0
+    x = np.zeros(n + p + 1)
+    worst = 0.0
+    for k in range(6000):
+        x[-1] = 1.0 if k < 3000 or (k // 300) % 2 else -1.0
+        x = J @ (Phi @ x)
+        worst = max(worst, sum(np.linalg.norm(x[2 * i:2 * i + 2]) for i in range(4)))
+    assert 10 < worst < bound
+
+
+def test_certify_network_reports_the_spectral_ultimate_bound():
+    cert = certify_network(undirected_path(4), 8.0, 0.8, 1.0, 0.01, method="spectral",
+                           delta0=0.5)
+    assert cert.certified and cert.ultimate_bound is not None and cert.ultimate_bound > 0

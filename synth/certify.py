@@ -527,7 +527,9 @@ def _solve(built):
             warnings.simplefilter("ignore")
             settings = ({"chordal_decomposition_compact": False}
                         if built.get("m", 0) >= LARGE_LMI else {})
-            built["problem"].solve(solver=cp.CLARABEL, **settings)
+            # warm_start=False: a re-used Clarabel solver object makes the answer depend on
+            # the previous solves (see synth.spectral._solve_fresh)
+            built["problem"].solve(solver=cp.CLARABEL, warm_start=False, **settings)
         status = built["problem"].status
     except cp.error.SolverError as exc:
         status = f"solver_error: {str(exc).splitlines()[0]}"

@@ -257,7 +257,7 @@ def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0):
 
     if block.method == "spectral":
         c = certify_block(block.data, theta, lam, cbar, tau_M, alpha)
-        extra = {"structure": "modal", "kappa": c.kappa,
+        extra = {"structure": c.form, "kappa": c.kappa,
                  "checked": {k: v for k, v in c.checks.items() if k != "failed"}}
         return c.certified, c.margin, c.status, extra
     comp = block.system

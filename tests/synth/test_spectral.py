@@ -134,16 +134,20 @@ def small_networks(draw):
     return Network(s, r, np.ones(len(s)), pins, name="hyp"), order
 
 
-@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(small_networks(), st.sampled_from([(8.0, 0.8, 1.0), (12.0, 1.0, 0.5), (6.0, 0.5, 1.0)]))
-def test_spectral_never_certifies_an_unstable_periodic_pattern(case, gains):
-    """At the largest τ_M the spectral certificate claims, synchronous periodic sampling with
-    period τ_M and a per-link pattern (half of the links sampled half a period later) are both
-    stable: the exact monodromy of the whole loop has spectral radius < 1."""
+@pytest.mark.parametrize("form", ["modal", "dense"])
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow,
+                                                                HealthCheck.function_scoped_fixture])
+@given(case=small_networks(),
+       gains=st.sampled_from([(8.0, 0.8, 1.0), (12.0, 1.0, 0.5), (6.0, 0.5, 1.0)]))
+def test_spectral_never_certifies_an_unstable_periodic_pattern(form, case, gains):
+    """At the largest τ_M the spectral certificate claims (both forms of condition 2),
+    synchronous periodic sampling with period τ_M and a per-link pattern (half of the links
+    sampled half a period later) are both stable: the exact monodromy of the whole loop has
+    spectral radius < 1."""
     net, _ = case
     theta, lam, cbar = gains
     block = block_data(net, range(net.N))
-    tau, cert = block_max_tau(block, theta, lam, cbar)
+    tau, cert = block_max_tau(block, theta, lam, cbar, form=form)
     if tau is None:
         return
     assert cert.certified and verify_block(block, theta, lam, cbar, cert)[0]
@@ -159,9 +163,13 @@ def test_unstable_gains_are_not_certified():
     net = ring(5)
     system = consensus_loop(net, 8.0, 0.8, 30.0)
     assert np.linalg.eigvals(system.A).real.max() > 0
-    cert = certify_block(block_data(net, range(5)), 8.0, 0.8, 30.0, 1e-4)
+    cert = certify_block(block_data(net, range(5)), 8.0, 0.8, 30.0, 1e-4, form="modal")
     assert not cert.certified and "Hurwitz" in cert.status
-    assert block_max_tau(block_data(net, range(5)), 8.0, 0.8, 30.0) == (None, None)
+    for form in ("modal", "dense"):
+        assert block_max_tau(block_data(net, range(5)), 8.0, 0.8, 30.0, form=form) == \
+            (None, None)
+        assert not certify_block(block_data(net, range(5)), 8.0, 0.8, 30.0, 1e-4,
+                                 form=form).certified
 
 
 # --------------------------------------------------------------------- re-verification
@@ -169,7 +177,7 @@ def test_unstable_gains_are_not_certified():
 def certified_ring():
     net = ring(6, pinned=(0, 3), chord=(1, 4))
     block = block_data(net, range(net.N))
-    cert = certify_block(block, 8.0, 0.8, 1.0, 0.004)
+    cert = certify_block(block, 8.0, 0.8, 1.0, 0.004, form="modal")
     assert cert.certified, cert.status
     return net, block, cert
 
@@ -227,6 +235,45 @@ def test_certificate_for_other_gains_is_rejected(certified_ring):
     assert not verify_block(block, 8.0, 0.8, 2.0, cert)[0]
 
 
+@pytest.fixture(scope="module")
+def dense_ring():
+    net = ring(6, pinned=(0, 3), chord=(1, 4))
+    block = block_data(net, range(net.N))
+    cert = certify_block(block, 8.0, 0.8, 1.0, 0.06, form="dense")
+    assert cert.certified and cert.form == "dense", cert.status
+    return block, cert
+
+
+def test_dense_form_is_tighter_than_the_modal_one(dense_ring):
+    """On this non-normal 6-follower block the modal tie loses the eigenvector conditioning
+    (it reaches 0.043 s): the modal form cannot certify τ_M = 0.06 s, the dense form does
+    (it reaches 0.086 s; the synchronous periodic limit is checked against it below)."""
+    block, cert = dense_ring
+    assert not certify_block(block, 8.0, 0.8, 1.0, 0.06, form="modal").certified
+    assert periodic_limit(block, 8.0, 0.8, 1.0, 1.0, 1000) > 0.06
+    assert verify_block(block, 8.0, 0.8, 1.0, cert)[0]
+
+
+@pytest.mark.parametrize("tamper", ["P", "sigma", "tau", "gains", "graph"])
+def test_tampered_dense_certificates_are_rejected(dense_ring, tamper):
+    block, cert = dense_ring
+    P, sigma = cert.network
+    gains = (8.0, 0.8, 1.0)
+    if tamper == "P":
+        cert = dataclasses.replace(cert, network=(P * np.diag([1.0] * (len(P) - 1) + [0.2]),
+                                                  sigma))
+    elif tamper == "sigma":
+        cert = dataclasses.replace(cert, network=(P, sigma * np.r_[0.1, [1.0] * 5]))
+    elif tamper == "tau":
+        cert = dataclasses.replace(cert, link=dataclasses.replace(cert.link, tau_M=0.066),
+                                   tau_M=0.066)
+    elif tamper == "gains":
+        gains = (8.0, 0.8, 1.5)
+    else:
+        block = block_data(ring(6, pinned=(0,)), range(6))
+    assert not verify_block(block, *gains, cert)[0]
+
+
 # --------------------------------------------------------------------------- integration
 def test_auto_names_the_method_of_every_block():
     """An undirected 10-follower ring is one cyclic block of 82 states: ``auto`` certifies it
@@ -260,7 +307,7 @@ def test_monolithic_method_refuses_a_large_graph_before_allocating():
 
 
 def test_tune_result_does_not_depend_on_jobs():
-    net = undirected_ring(6)
+    net = undirected_ring(10)  # one block of 10 followers: the modal form (fast)
     one = tune(net, 0.01, method="spectral", budget=7, start=(8.0, 0.8, 1.0), jobs=1)
     two = tune(net, 0.01, method="spectral", budget=7, start=(8.0, 0.8, 1.0), jobs=2)
     assert len(one.evaluated) == 7 and one.decay_rate > 0
@@ -334,3 +381,24 @@ def test_certify_network_reports_the_spectral_ultimate_bound():
     cert = certify_network(undirected_path(4), 8.0, 0.8, 1.0, 0.01, method="spectral",
                            delta0=0.5)
     assert cert.certified and cert.ultimate_bound is not None and cert.ultimate_bound > 0
+
+
+def test_solutions_do_not_depend_on_the_call_history():
+    """The cached problems are solved along one path whatever came before (see
+    synth.spectral._solve_fresh): the same network LMI gives the same bits when solved first
+    in a process or after another one — what makes ``tune`` independent of ``jobs``."""
+    import subprocess
+    import sys
+
+    code = ("import hashlib, numpy as np\n"
+            "from synth.graph import Network\n"
+            "from synth.spectral import block_data, solve_network\n"
+            "net = Network([0, 1, 2, 3, 4, 5, 1], [1, 2, 3, 4, 5, 0, 4], np.ones(7),"
+            " np.array([1.0, 0, 0, 1, 0, 0]))\n"
+            "b = block_data(net, range(6))\n"
+            "if {first}: solve_network(b, 8, .8, 1, 0.2, 0.04**2)\n"
+            "P, s = solve_network(b, 8, .8, 1, 0.1, 0.05**2)\n"
+            "print(hashlib.sha256(P.tobytes() + s.tobytes()).hexdigest())\n")
+    outs = [subprocess.run([sys.executable, "-c", code.format(first=first)], check=True,
+                           capture_output=True, text=True).stdout for first in (False, True)]
+    assert outs[0] == outs[1] and len(outs[0].strip()) == 64

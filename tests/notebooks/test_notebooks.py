@@ -27,3 +27,12 @@ def test_notebook_executes(path, tmp_path):
         assert outputs.count("certified at tau_M = 0.1 s: True") == 2
         assert any(line.startswith("simulated decay rate") and line.endswith("True")
                    for line in outputs.splitlines())  # simulated decay >= certified
+    if path.name.startswith("03-"):
+        assert "the rewrite reproduces the loop: True" in outputs
+        assert "the modal reduction is exact: True" in outputs
+        assert "the certificate proves dV/dt < 0 between resets: True" in outputs
+        assert "tampered certificates rejected: True" in outputs
+        assert "per-follower Lyapunov structure infeasible in continuous time: True" in outputs
+        assert "certified below the periodic limit: True" in outputs
+        assert "every mode is Hurwitz exactly when the continuous-time loop is: True" in outputs
+        assert "kappa = 1: True" in outputs

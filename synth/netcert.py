@@ -213,9 +213,10 @@ class _Block:
 
     def size(self):
         if self.method == "spectral":
-            return {"followers": len(self.data.nodes), "states": 2 * len(self.data.nodes)
-                    + 2 * self.data.links, "clocks": self.data.links}
-        return {"states": self.system.n, "clocks": self.system.L}
+            followers, links = len(self.data.nodes), int(self.data.links)
+            return {"followers": followers, "states": 2 * followers + 2 * links,
+                    "clocks": links}
+        return {"states": int(self.system.n), "clocks": int(self.system.L)}
 
 
 def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True):
@@ -251,14 +252,14 @@ def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True
     return blocks, decomposed
 
 
-def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0):
+def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0, progress=None):
     """``(certified, margin, status, extra)`` for one block at ``(τ_M, α)``."""
     from .spectral import certify_block
 
     if block.method == "spectral":
-        c = certify_block(block.data, theta, lam, cbar, tau_M, alpha)
-        extra = {"structure": c.form, "kappa": c.kappa,
-                 "checked": {k: v for k, v in c.checks.items() if k != "failed"}}
+        c = certify_block(block.data, theta, lam, cbar, tau_M, alpha, progress=progress)
+        extra = {"structure": c.form, "kappa": _finite(c.kappa),
+                 "checked": {k: _finite(v) for k, v in c.checks.items() if k != "failed"}}
         return c.certified, c.margin, c.status, extra
     comp = block.system
     cert = certify(comp, tau_M, tau_m, block.method, alpha)
@@ -269,6 +270,16 @@ def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0):
         if retry.certified:
             block.system, cert, structure_used = full, retry, "full"
     return cert.certified, cert.margin, cert.status, {"structure": structure_used}
+
+
+def _finite(value):
+    """A JSON-safe number: plain float or int, None when absent or not finite."""
+    if value is None or isinstance(value, str):
+        return value
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return int(value)
+    value = float(value)
+    return value if math.isfinite(value) else None
 
 
 def _block_rate(block, theta, lam, cbar, tau_M, tau_m, rel_tol=2e-2, lower=None,
@@ -348,7 +359,8 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
         if progress is not None:
             progress.update(1, status=f"block {k + 1}/{len(unique)}: certify ({blk.method})")
         t0 = time.perf_counter()
-        ok, margin, status, extra = _certify_block(blk, theta, lam, cbar, tau_M, tau_m)
+        ok, margin, status, extra = _certify_block(blk, theta, lam, cbar, tau_M, tau_m,
+                                                   progress=progress)
         done.append((ok, margin, status, extra, time.perf_counter() - t0))
     results = []
     for blk, u in zip(blocks, index):

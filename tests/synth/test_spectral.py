@@ -402,3 +402,25 @@ def test_solutions_do_not_depend_on_the_call_history():
     outs = [subprocess.run([sys.executable, "-c", code.format(first=first)], check=True,
                            capture_output=True, text=True).stdout for first in (False, True)]
     assert outs[0] == outs[1] and len(outs[0].strip()) == 64
+
+
+def test_cli_json_with_a_spectral_block(tmp_path, capsys):
+    """The JSON report of a spectral certificate is plain JSON (no numpy scalars, no NaN or
+    infinity), names the method of the block and what was re-checked."""
+    import json
+
+    from synth.cli import main
+
+    N = 10
+    edges = [[k + 1, (k + 1) % N + 1] for k in range(N)] + [[(k + 1) % N + 1, k + 1]
+                                                           for k in range(N)]
+    path = tmp_path / "ring.json"
+    path.write_text(json.dumps({"name": "uring", "followers": N, "edges": edges,
+                                "leader": [1]}))
+    code = main(["certify", str(path), "--theta", "8", "--lambda", "0.8", "--cbar", "1",
+                 "--tau-M", "0.01", "--json", "--quiet"])
+    data = json.loads(capsys.readouterr().out)
+    assert code == 0 and data["certified"] is True
+    comp = data["components"][0]
+    assert comp["method"] == "spectral" and comp["structure"] == "modal"
+    assert comp["checked"]["modes"] == N and comp["states"] == 2 * N + 2 * comp["clocks"]

@@ -526,7 +526,9 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
         step then takes the first improving neighbour in the fixed order, exactly as the
         one-process search does (whose evaluations of the neighbours before that one see the
         same best rate).  Neighbours evaluated beyond it are discarded, so the result, the
-        list of evaluated candidates and the budget count do not depend on ``jobs``.
+        list of evaluated candidates and the budget count do not depend on ``jobs``.  The
+        workers start from a fork server, so a script calling ``tune(..., jobs > 1)`` needs
+        the usual ``if __name__ == "__main__":`` guard of :mod:`multiprocessing`.
     budget : int
         Number of gain triples evaluated.
     start : (θ, λ, c̄), optional
@@ -550,7 +552,7 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
         raise InputError(f"jobs must be an integer >= 1, got {jobs!r}")
     check_size(network, method)
     t0 = time.perf_counter()
-    theta0, lam0, cbar0 = start or (1.3 / tau_M, 0.13 / tau_M, 1.0)
+    theta0, lam0, cbar0 = start or (1.3 / tau_M, 0.13 / tau_M, 1.0)  # θτ_M = 1.3, λ = 0.1 θ
     point = [math.log(theta0), math.log(lam0 / theta0), math.log(cbar0)]
     cache, evaluated = {}, []
     state = {"best": -1.0, "stopped": "converged"}

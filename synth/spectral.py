@@ -151,6 +151,17 @@ def _solve_fresh(prob):
         prob.solve(solver=cp.CLARABEL, warm_start=False)
 
 
+def _solved(prob, var):
+    """:func:`_solve_fresh`, then whether it is ``optimal`` with a value for ``var``."""
+    import cvxpy as cp
+
+    try:
+        _solve_fresh(prob)
+    except cp.error.SolverError:
+        return False
+    return prob.status == "optimal" and var.value is not None
+
+
 def link_matrices(theta, lam):
     """The link subsystem ``(δ, z)`` with input ``r`` and output ``z`` (condition 1).
 
@@ -230,7 +241,6 @@ def certify_link(theta, lam, tau_M, alpha=0.0):
         None when the solver finds no certificate or its solution fails the verification.
     """
 
-    import cvxpy as cp
 
     Mx, Mz, Cy = link_matrices(theta, lam)
     prob, P, Wz, g2, par = _link_problem()
@@ -239,11 +249,7 @@ def certify_link(theta, lam, tau_M, alpha=0.0):
     par["CyCy"].value = Cy.T @ Cy
     par["two_alpha"].value = 2 * alpha
     par["pen"].value = (math.pi**2 / 4) * math.exp(-2 * alpha * tau_M)
-    try:
-        _solve_fresh(prob)
-    except cp.error.SolverError:
-        return None
-    if prob.status != "optimal" or P.value is None:
+    if not _solved(prob, P):
         return None
     # the minimiser sits on the boundary; a 1 % larger γ² leaves a margin to verify
     gamma2 = float(g2.value) * 1.01 + 1e-12
@@ -372,7 +378,6 @@ class ModeCertificate:
 def certify_mode(mu, theta, lam, cbar, alpha, g2):
     """Solve condition 2 for one mode; the Hermitian ``X`` or None."""
 
-    import cvxpy as cp
 
     prob, X, A0, Bh, Q, two_alpha = _mode_problem()
     Ahat, Bhat, Cr = mode_matrices(mu, theta, lam, cbar)
@@ -380,11 +385,7 @@ def certify_mode(mu, theta, lam, cbar, alpha, g2):
     Qv[:6, :6] = g2 * Cr.conj().T @ Cr
     Qv[6, 6] = -1.0
     A0.value, Bh.value, Q.value, two_alpha.value = Ahat, Bhat, (Qv + Qv.conj().T) / 2, 2 * alpha
-    try:
-        _solve_fresh(prob)
-    except cp.error.SolverError:
-        return None
-    if prob.status != "optimal" or X.value is None:
+    if not _solved(prob, X):
         return None
     return np.array(X.value)
 
@@ -956,7 +957,6 @@ def _network_problem(n):
 def solve_network(block, theta, lam, cbar, alpha, g2):
     """Condition 2' for one block: ``(P, σ)`` or None (cvxpy + Clarabel)."""
 
-    import cvxpy as cp
 
     n = block.H.shape[0]
     prob, P, sigma, Ahat, Bhat, Qs, cinv, two_alpha = _network_problem(n)
@@ -967,11 +967,7 @@ def solve_network(block, theta, lam, cbar, alpha, g2):
         Qs[i].value = g2 * sum(M_[j, i] * rows[j] for j in range(n) if M_[j, i] != 0)
     cinv.value = 1.0 / block.c
     two_alpha.value = 2 * alpha
-    try:
-        _solve_fresh(prob)
-    except cp.error.SolverError:
-        return None
-    if prob.status != "optimal" or P.value is None:
+    if not _solved(prob, P):
         return None
     return np.array(P.value), np.array(sigma.value)
 

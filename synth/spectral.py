@@ -692,16 +692,18 @@ def _estimate_ok(block, theta, lam, cbar, tau_M, alpha):
 
 
 def _certify_below(block, theta, lam, cbar, value, other, kind, progress):
-    """Certify at ``value`` (τ_M or α) with the modal form, backing off by 2 % up to 10 times
-    if the LMIs fail."""
-    for _ in range(10):
-        tau, alpha = (value, other) if kind == "tau" else (other, value)
+    """Certify at ``value`` (τ_M or α) with the modal form, backing off by 2 % up to 10 times,
+    then by halves up to 4 times, when the LMIs fail (the search chose ``value`` from grid
+    estimates of the mode gains, which can be optimistic)."""
+    factors = [0.98**k for k in range(10)] + [0.5**k for k in range(1, 5)]
+    for factor in factors:
+        v = value * factor
+        tau, alpha = (v, other) if kind == "tau" else (other, v)
         cert = certify_block(block, theta, lam, cbar, tau, alpha, form="modal")
         if progress is not None:
-            progress.update(1, status=f"{kind} = {value:.4g}: certify")
+            progress.update(1, status=f"{kind} = {v:.4g}: certify")
         if cert.certified:
-            return value, cert
-        value *= 0.98
+            return v, cert
     return None, None
 
 

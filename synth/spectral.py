@@ -60,6 +60,18 @@ Then the loop is exponentially stable with rate α for every independent samplin
 with intervals at most ``τ_M``: ``V = n_c^{-2} Σ_k x_k^* X_k x_k + Σ_l |w_l| V_l``
 (``x = (V^{-1} ⊗ I)(e, φ, ζ)``) satisfies ``V̇ + 2αV <= 0``.
 
+Conditions 2 and 3 may be replaced by
+
+2'. (*network*, used for blocks of at most :data:`DENSE_NETWORK_LIMIT` followers) a symmetric
+   ``P ≻ 0`` (``6n x 6n``) and scalings ``σ_i >= 1`` satisfy, in real coordinates
+   (:func:`network_matrices`), ``[[He(P Â) + 2αP + γ² C_r^T diag(M_π σ) C_r, P B̂],
+   [B̂^T P, -diag(σ_i / c_i)]] ≺ 0`` with ``(M_π σ)_j = H_jj σ_j + Σ_i a_ij σ_i``;
+
+and then ``V = x^T P x + Σ_l σ_{i(l)} |w_l| V_l`` satisfies ``V̇ + 2αV <= 0``: the proof below
+with the link weights ``ρ_l = σ_{i(l)} |w_l|``, for which Cauchy–Schwarz gives
+``Σ_{l ∈ in(i)} σ_i |w_l| z_l² >= σ_i ẑ_i² / c_i`` and
+``Σ_l σ_{i(l)} |w_l| γ² r_{s(l)}² = γ² Σ_j (M_π σ)_j r_j²``.  No eigenvectors enter, so no κ.
+
 *Proof.* Summing the mode inequalities, ``Σ_k (V̇_k + 2αV_k) <= ||ẑ_m||² - g² ||r_m||²`` in
 modal coordinates (``ẑ = V ẑ_m``, ``r = V r_m``; condition 3 covers E).  With
 ``||ẑ_m|| <= n_c ||C^{-1/2} ẑ||`` and ``||D^{1/2} r|| <= n_d ||r_m||``:

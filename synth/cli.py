@@ -36,10 +36,7 @@ from .cliutil import (
 )
 from .exceptions import InputError
 from .fileio import dumps_json
-
-#: Certificate methods of the network commands (:data:`synth.netcert.NETWORK_METHODS`; ``clock``
-#: handles one clock only: it serves the single-loop benchmarks of :mod:`synth.certify`).
-NETWORK_METHODS = ("jensen", "wirtinger", "looped", "spectral", "auto")
+from .netcert import NETWORK_METHODS  # the network commands' --method choices
 
 __all__ = ["get_parser", "main"]
 

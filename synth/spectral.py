@@ -500,17 +500,23 @@ class BlockCertificate:
     network: tuple | None = field(default=None, repr=False)
 
 
+def _eigenbasis(H):
+    """Eigenvalues (complex) and unit-column eigenvectors of H; orthonormal when H is
+    symmetric (an undirected graph), through the symmetric solver."""
+    if np.array_equal(H, H.T):
+        mu, V = np.linalg.eigh(H)
+        mu = mu.astype(complex)
+    else:
+        mu, V = np.linalg.eig(H)
+    return mu, V / np.linalg.norm(V, axis=0)
+
+
 def _modal(block):
     """Eigenvalues and column-normalised eigenvectors of the block's H, the weighted norms
     ``n_d = ||D^{1/2} V||``, ``n_c = ||V^{-1} C^{1/2}||``, ``κ = ||V|| ||V^{-1}||`` and ``||E||``
     (``inf`` when V is numerically singular)."""
     H = block.H
-    if np.array_equal(H, H.T):  # symmetric (undirected graph): an orthonormal eigenbasis
-        mu, V = np.linalg.eigh(H)
-        mu = mu.astype(complex)
-    else:
-        mu, V = np.linalg.eig(H)
-    V = V / np.linalg.norm(V, axis=0)
+    mu, V = _eigenbasis(H)
     sv = np.linalg.svd(V, compute_uv=False)
     if sv[-1] <= 1e-14 * sv[0]:
         return mu, math.inf, math.inf, math.inf, math.inf
@@ -532,6 +538,24 @@ def _modal_cached(block):
             _MODAL_CACHE.clear()
         _MODAL_CACHE[key] = _modal(block)
     return _MODAL_CACHE[key]
+
+
+_GAIN_CACHE = {}
+
+
+def _worst_mode_gain(block, theta, lam, cbar, alpha):
+    """``max_k`` of :func:`mode_gains` over the block's distinct modes (``inf`` when a mode is
+    not Hurwitz at rate α), memoised: the τ_M searches ask it again at every step with the
+    same α, and for 1000 modes it costs 1000 eigenvalue problems and a 3202-point grid each."""
+    key = (block.signature(), theta, lam, cbar, alpha)
+    if key not in _GAIN_CACHE:
+        if len(_GAIN_CACHE) > 256:
+            _GAIN_CACHE.clear()
+        mu = _modal_cached(block)[0]
+        keep, _ = _distinct_modes(mu)
+        gains = mode_gains(mu[keep], theta, lam, cbar, alpha)
+        _GAIN_CACHE[key] = float(np.max(gains)) if len(gains) else 0.0
+    return _GAIN_CACHE[key]
 
 
 def _distinct_modes(mu):
@@ -586,8 +610,7 @@ def certify_block(block, theta, lam, cbar, tau_M, alpha=0.0, link=None, progress
         out.status = "not certified: H of the block is numerically defective (no eigenbasis)"
         return out
     keep, _ = _distinct_modes(mu)
-    est = mode_gains(mu[keep], theta, lam, cbar, alpha)
-    worst = float(np.max(est)) if len(est) else 0.0
+    worst = _worst_mode_gain(block, theta, lam, cbar, alpha)
     if not np.isfinite(worst):
         out.status = "not certified: a consensus mode is not Hurwitz at this decay rate"
         return out
@@ -698,9 +721,25 @@ def _estimate_ok(block, theta, lam, cbar, tau_M, alpha):
     mu, n_d, n_c, kappa, E_norm = _modal_cached(block)
     if not np.isfinite(n_d * n_c):
         return False, link
-    keep, _ = _distinct_modes(mu)
-    worst = float(np.max(mode_gains(mu[keep], theta, lam, cbar, alpha)))
+    worst = _worst_mode_gain(block, theta, lam, cbar, alpha)
     return bool(worst * link.gamma * n_d * n_c < _ESTIMATE_ROOM), link
+
+
+def _bisect(ok, lo, hi, rel_tol, name, unit, progress):
+    """The largest value found with ``ok`` in ``[lo, hi)``, given ``ok(lo)`` (or ``lo = 0``) and
+    not ``ok(hi)``: halving to a relative width ``rel_tol``; from ``lo = 0`` the bracket
+    shrinks by quarters first (down to 1e-8, where it stops at 0)."""
+    while hi - lo > rel_tol * max(lo, 1e-9):
+        mid = (lo + hi) / 2 if lo > 0 else hi / 4
+        if ok(mid):
+            lo = mid
+        else:
+            hi = mid
+        if progress is not None:
+            progress.update(1, status=f"{name} in [{lo:.4g}, {hi:.4g}] {unit}")
+        if lo == 0 and hi < 1e-8:
+            break
+    return lo
 
 
 def _certify_below(block, theta, lam, cbar, value, other, kind, progress):
@@ -741,14 +780,8 @@ def block_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=5e-3, progress=Non
                 break
         else:
             return None, None
-    while hi - lo > rel_tol * lo:
-        mid = (lo + hi) / 2
-        if _estimate_ok(block, theta, lam, cbar, mid, alpha)[0]:
-            lo = mid
-        else:
-            hi = mid
-        if progress is not None:
-            progress.update(1, status=f"tau_M in [{lo:.4g}, {hi:.4g}] s")
+    lo = _bisect(lambda tau: _estimate_ok(block, theta, lam, cbar, tau, alpha)[0], lo, hi,
+                 rel_tol, "tau_M", "s", progress)
     return _certify_below(block, theta, lam, cbar, lo, alpha, "tau", progress)
 
 
@@ -766,16 +799,8 @@ def block_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, p
         lo, hi = hi, hi * 4
         if hi > 1e4:
             break
-    while hi - lo > rel_tol * max(lo, 1e-9):
-        mid = (lo + hi) / 2 if lo > 0 else hi / 4
-        if _estimate_ok(block, theta, lam, cbar, tau_M, mid)[0]:
-            lo = mid
-        else:
-            hi = mid
-        if progress is not None:
-            progress.update(1, status=f"alpha in [{lo:.4g}, {hi:.4g}] 1/s")
-        if lo == 0 and hi < 1e-8:
-            break
+    lo = _bisect(lambda a: _estimate_ok(block, theta, lam, cbar, tau_M, a)[0], lo, hi,
+                 rel_tol, "alpha", "1/s", progress)
     if lo == 0.0:
         cert = certify_block(block, theta, lam, cbar, tau_M, 0.0, form="modal")
         return (0.0, cert) if cert.certified else (None, None)
@@ -869,13 +894,7 @@ def ultimate_bound(network, theta, lam, cbar, tau_M, delta0, progress=None):
                                   progress=progress, form="modal")  # the bound uses the modes
     if not rate or cert is None or not cert.certified:
         return None, None
-    H = block.H
-    if np.array_equal(H, H.T):
-        mu, V = np.linalg.eigh(H)
-        mu = mu.astype(complex)
-    else:
-        mu, V = np.linalg.eig(H)
-    V = V / np.linalg.norm(V, axis=0)
+    mu, V = _eigenbasis(block.H)
     Vinv = np.linalg.inv(V)
     n_c = float(np.linalg.norm(Vinv * np.sqrt(block.c)[None, :], 2))
     c1 = Vinv @ np.ones(network.N)

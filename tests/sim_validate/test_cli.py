@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 
 from sim_validate.cli import main
 from sim_validate.examples import load_example_scenario
@@ -12,12 +13,7 @@ from sim_validate.simulate import simulate
 
 
 def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(main, capsys, *argv)
 
 
 @pytest.fixture(scope="module")

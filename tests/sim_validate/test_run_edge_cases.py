@@ -12,6 +12,7 @@ import re
 import numpy as np
 import pytest
 import yaml
+from cli_runner import run_cli
 
 from sim_validate.cli import main
 from sim_validate.exceptions import ScenarioError
@@ -26,12 +27,7 @@ BASE = {"name": "edge", "graph": "thesis-fig-2.3", "gains": {"theta": 13, "lambd
 
 
 def run(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(main, capsys, *argv)
 
 
 def scenario_file(tmp_path, name="edge", **changes):

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import pytest
+from cli_runner import run_cli
 
 from sim_validate.cli import main
 from sim_validate.result import SimulationResult
@@ -32,12 +33,7 @@ FIGURES = {"positions.png", "velocities.png", "tracking_errors.png", "estimation
 
 
 def run(capsys, *argv):
-    try:
-        code = main([str(a) for a in argv])
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(main, capsys, *argv)
 
 
 def temp_files(*folders):

@@ -14,6 +14,7 @@ import sys
 
 import numpy as np
 import pytest
+from cli_runner import run_cli
 from scipy.linalg import expm
 
 import sim_validate.validate as validate_module
@@ -39,12 +40,7 @@ COMMAND = [sys.executable, "-m", "sim_validate.cli", "validate", "thesis-fig-2.3
 
 
 def run(capsys, *argv):
-    try:
-        code = main(list(argv))
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(main, capsys, *argv)
 
 
 @pytest.fixture(scope="module")

@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+from cli_runner import run_cli
 
 from synth import omega as omega_module
 from synth.cli import main
@@ -18,9 +19,7 @@ CONSTANT_KEYS = {"k1", "k2", "k3", "k4", "k5", "k6", "k2_bar", "k3_bar", "k4_bar
 
 
 def run(capsys, *argv):
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
+    return run_cli(main, capsys, *argv)
 
 
 @pytest.fixture(scope="module")

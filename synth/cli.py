@@ -321,7 +321,8 @@ def _format_tune(t, sampling):
             f"  sampling: {sampling.describe()}\n"
             f"  theta = {g['theta']:.4g}, lambda = {g['lambda']:.4g}, cbar = {g['cbar']:.4g}: "
             f"decay rate {t.decay_rate:.4g} 1/s ({t.certificate.method} certificate, "
-            f"margin {t.certificate.margin:.3g}); {len(t.evaluated)} candidates, stopped by "
+            f"margin {t.certificate.margin:.3g}); {len(t.evaluated)} candidates "
+            f"({t.screened} ruled out by the synchronous screen without an LMI), stopped by "
             f"{t.stopped}")
 
 

@@ -17,8 +17,12 @@ value.  The ultimate bound for a bounded leader input is certified on the whole 
 
 :func:`tune` searches (θ, λ, c̄) for the largest certified decay rate: a pattern search in
 ``(log θ, log(λ/θ), log c̄)`` from ``θ = 1.3/τ_M``, ``λ = 0.1 θ``, ``c̄ = 1`` with steps that halve
-when no neighbour improves, within a budget of candidates and an optional time limit.  A
-candidate is first asked only whether it beats the best rate so far (one LMI per block at
+when no neighbour improves, within a budget of candidates and an optional time limit.  Every
+candidate is first screened in milliseconds (:func:`screen`: the continuous-time loop must be
+Hurwitz and synchronous periodic sampling stable at the periods up to ``τ_M``, both exact
+necessary conditions); while no candidate is certified, the search climbs towards gains that
+pass the screen (:func:`_surrogate`).  A candidate that passes is first asked only whether it
+beats the best rate so far (one LMI per block at
 ``α = (1 + IMPROVEMENT) · best``; the first block that fails ends the question); only a
 candidate that beats it is scored by a bisection (to 10 %) started from the best rate.  The
 winner is certified again, from scratch, by :func:`certify_network`.
@@ -441,7 +445,9 @@ class TuneResult:
         The final certificate of ``gains`` (certified again from scratch, with ``decay=True``).
     evaluated : list of dict
         Every candidate: gains and ``decay_rate`` (``None``: not scored because it does not beat
-        the best so far; ``-1``: not certified at all).
+        the best so far; ``-1``: not certified at all), the :func:`screen` values
+        ``abscissa`` and ``periodic_limit`` (``None``: stable at every screened period), and
+        ``screened`` (ruled out by the screen, without an LMI).
     seconds : float
     stopped : str
         Why the search ended: ``"converged"``, ``"budget"`` or ``"time limit"``.
@@ -453,6 +459,11 @@ class TuneResult:
     evaluated: list
     seconds: float
     stopped: str = "converged"
+
+    @property
+    def screened(self):
+        """Candidates the screen ruled out without an LMI."""
+        return sum(bool(e["screened"]) for e in self.evaluated)
 
     def as_dict(self, timings=True):
         d = {"gains": self.gains, "decay_rate": self.decay_rate,
@@ -489,8 +500,65 @@ def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
     return min(rates)
 
 
-def _beats_args(args):
-    return _beats(*args)
+#: Periods of the tune screen, as multiples of τ_M: those up to 1 decide (exactly) that a
+#: candidate cannot be certified; the larger ones only grade how far from it the candidate is.
+SCREEN_PERIODS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0)
+#: Candidates the screen alone may reject, per unit of :func:`tune`'s budget (a screen costs
+#: milliseconds against seconds for a candidate that needs an LMI).
+SCREEN_FACTOR = 10
+
+
+def screen(network, theta, lam, cbar, tau_M, tau_m=0.0):
+    """Cheap necessary conditions for a certificate at ``τ_M``, exact where they fail.
+
+    Returns ``(abscissa, limit)``: the largest real part of an eigenvalue of the loop under
+    continuous measurement (:func:`synth.spectral.continuous_abscissa`, over the strongly
+    connected blocks of the follower graph, whose synchronous loops form a cascade) and the first
+    period of :data:`SCREEN_PERIODS` ``· τ_M`` at which synchronous periodic sampling is
+    unstable (:func:`synth.spectral.first_unstable_period`; ``inf`` if none).  Synchronous
+    periodic sampling with a period in ``(τ_m, τ_M]`` is one admissible sampling, so
+    ``tau_m < limit <= tau_M`` proves that no method can certify the gains at ``τ_M``, and a
+    continuous-time loop that is not Hurwitz (``abscissa >= 0``) cannot be certified at any.
+    """
+    from .spectral import block_data, continuous_abscissa, first_unstable_period
+
+    periods = [f * tau_M for f in SCREEN_PERIODS]
+    abscissa, limit = -math.inf, math.inf
+    for nodes in scc_order(network):
+        blk = block_data(network, nodes)
+        abscissa = max(abscissa, continuous_abscissa(blk, theta, lam, cbar))
+        limit = min(limit, first_unstable_period(blk, theta, lam, cbar, periods))
+    return abscissa, limit
+
+
+def _screened_out(abscissa, limit, tau_M, tau_m):
+    return abscissa >= 0 or tau_m < limit <= tau_M
+
+
+def _surrogate(abscissa, limit, tau_M, theta):
+    """The search value of a candidate that is not certified, in ``(-3, -1)`` (every certified
+    rate is >= 0): closer to stabilising (a smaller abscissa relative to θ: scaling θ and λ by
+    the same factor scales time, and the abscissa with it), then a larger synchronous periodic
+    limit relative to ``τ_M``, is better."""
+    if abscissa >= 0:
+        return -2.0 - (abscissa / theta) / (1.0 + abscissa / theta)
+    ratio = min(limit / tau_M, SCREEN_PERIODS[-1] + 1.0)  # inf: beyond the screen's periods
+    return -1.0 - 1.0 / (1.0 + ratio)
+
+
+def _evaluate(network, theta, lam, cbar, tau_M, tau_m, method, best):
+    """One candidate of :func:`tune`: ``(rate, abscissa, limit)``, where ``rate`` is that of
+    :func:`_beats`, or ``-1.0`` without any LMI when :func:`screen` already rules it out (only
+    asked while nothing is certified: afterwards a screened-out candidate cannot beat ``best``
+    either, and gets ``None`` without a solve)."""
+    abscissa, limit = screen(network, theta, lam, cbar, tau_M, tau_m)
+    if _screened_out(abscissa, limit, tau_M, tau_m):
+        return (-1.0 if best < 0 else None), abscissa, limit
+    return _beats(network, theta, lam, cbar, tau_M, tau_m, method, best), abscissa, limit
+
+
+def _evaluate_args(args):
+    return _evaluate(*args)
 
 
 _UNSET = object()
@@ -530,7 +598,12 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
         workers start from a fork server, so a script calling ``tune(..., jobs > 1)`` needs
         the usual ``if __name__ == "__main__":`` guard of :mod:`multiprocessing`.
     budget : int
-        Number of gain triples evaluated.
+        Number of gain triples that need an LMI.  Candidates that :func:`screen` rules out
+        (continuous-time loop not Hurwitz, or synchronous periodic sampling unstable at a
+        period in ``(τ_m, τ_M]``) cost no LMI and do not count, up to :data:`SCREEN_FACTOR`
+        ``· budget`` of them.  While nothing is certified the search climbs the screen's
+        surrogate (:func:`_surrogate`) instead of the rate, so that it walks from a start that
+        does not stabilise the loop (on a directed ring, ``λ = 0.1 θ``) towards one that does.
     start : (θ, λ, c̄), optional
     time_limit : float, optional
         Seconds after which no new candidate is started; the best certified candidate found
@@ -555,7 +628,7 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
     theta0, lam0, cbar0 = start or (1.3 / tau_M, 0.13 / tau_M, 1.0)  # θτ_M = 1.3, λ = 0.1 θ
     point = [math.log(theta0), math.log(lam0 / theta0), math.log(cbar0)]
     cache, evaluated = {}, []
-    state = {"best": -1.0, "stopped": "converged"}
+    state = {"best": -math.inf, "stopped": "converged"}
 
     def gains_of(u):
         theta, ratio, cbar = math.exp(u[0]), math.exp(u[1]), math.exp(u[2])
@@ -570,20 +643,39 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
     def key_of(u):
         return tuple(round(v, 6) for v in u)
 
-    def score(u, rate=_UNSET):
+    def attempts():
+        return sum(not e["screened"] for e in evaluated)
+
+    def spent():
+        """The budget is spent: ``budget`` candidates needed an LMI, or the screen alone
+        rejected :data:`SCREEN_FACTOR` times as many (each costs milliseconds)."""
+        return (attempts() >= budget
+                or len(evaluated) - attempts() >= SCREEN_FACTOR * budget)
+
+    def score(u, answer=_UNSET):
         key = key_of(u)
         if key in cache:
             return cache[key]
         theta, lam, cbar = gains_of(u)
-        if rate is _UNSET:
-            rate = _beats(network, theta, lam, cbar, tau_M, tau_m, method, state["best"])
-        evaluated.append({"theta": theta, "lambda": lam, "cbar": cbar, "decay_rate": rate})
-        value = -math.inf if rate is None else rate
+        if answer is _UNSET:
+            answer = _evaluate(network, theta, lam, cbar, tau_M, tau_m, method, state["best"])
+        rate, abscissa, limit = answer
+        screened = _screened_out(abscissa, limit, tau_M, tau_m)
+        evaluated.append({"theta": theta, "lambda": lam, "cbar": cbar, "decay_rate": rate,
+                          "screened": screened, "abscissa": abscissa,
+                          "periodic_limit": _finite(limit)})
+        if rate is None:
+            value = -math.inf
+        elif rate < 0:
+            value = _surrogate(abscissa, limit, tau_M, theta)
+        else:
+            value = rate
         cache[key] = value
         if value > state["best"]:
             state["best"] = value
-            state["label"] = (f"best certified: {value:.4g} 1/s at theta = {theta:.4g}, "
-                              f"lambda = {lam:.4g}, cbar = {cbar:.4g}")
+            if value >= 0:
+                state["label"] = (f"best certified: {value:.4g} 1/s at theta = {theta:.4g}, "
+                                  f"lambda = {lam:.4g}, cbar = {cbar:.4g}")
         if progress is not None:
             progress.update(1, status=state.get("label", "none certified yet"))
         return value
@@ -593,7 +685,7 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
     pool = _pool(jobs)
     try:
         while max(step) > 0.05:
-            if len(evaluated) >= budget:
+            if spent():
                 state["stopped"] = "budget"
                 break
             if out_of_time():
@@ -614,13 +706,12 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
                     if key not in cache and key not in seen:
                         seen.add(key)
                         fresh.append(cand)
-                fresh = fresh[:max(budget - len(evaluated), 0)]
                 args = [(network, *gains_of(c), tau_M, tau_m, method, state["best"])
                         for c in fresh]
-                for cand, rate in zip(fresh, pool.map(_beats_args, args)):
-                    speculative[key_of(cand)] = rate
+                for cand, answer in zip(fresh, pool.map(_evaluate_args, args)):
+                    speculative[key_of(cand)] = answer
             for cand in cands:
-                if len(evaluated) >= budget or (pool is None and out_of_time()):
+                if spent() or (pool is None and out_of_time()):
                     break
                 val = score(cand, speculative.get(key_of(cand), _UNSET))
                 if val > best:
@@ -633,7 +724,9 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
             pool.shutdown(wait=True, cancel_futures=True)
     if best < 0:
         raise CertificateError(f"tune: none of the {len(evaluated)} gain triples tried could be "
-                               f"certified at tau_M = {tau_M:g} s ({state['stopped']})")
+                               f"certified at tau_M = {tau_M:g} s ({attempts()} needed an LMI, "
+                               f"{len(evaluated) - attempts()} were ruled out by the "
+                               f"synchronous screen; {state['stopped']})")
     theta, lam, cbar = gains_of(point)
     if progress is not None:
         progress.describe("tune: certifying the winner again")

@@ -118,8 +118,8 @@ from .exceptions import InputError
 __all__ = ["LinkCertificate", "ModeCertificate", "BlockCertificate", "link_matrices",
            "certify_link", "verify_link", "mode_matrices", "mode_gains", "block_data",
            "certify_block", "verify_block", "residual_bound", "block_max_tau", "block_decay_rate",
-           "periodic_limit", "ultimate_bound", "observer_l1_gains", "MODE_MARGIN",
-           "SPECTRAL_LIMIT"]
+           "periodic_limit", "first_unstable_period", "continuous_abscissa", "ultimate_bound",
+           "observer_l1_gains", "MODE_MARGIN", "SPECTRAL_LIMIT"]
 
 #: Relative margin the verification demands of every LMI (as in :mod:`synth.certify`).
 VERIFY_TOLERANCE = 1e-9
@@ -808,23 +808,10 @@ def block_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, p
 
 
 # ------------------------------------------------------- the synchronous periodic limit, reduced
-def periodic_limit(block, theta, lam, cbar, hmax=2.0, steps=400):
-    """First period ``h`` (on a grid of ``steps`` values up to ``hmax``) at which synchronous
-    periodic sampling of every link is no longer stable; ``inf`` if none.
-
-    Under synchronous sampling the aggregates ``(e, η = (W ⊗ I) ε, ẑ = W z)`` form a closed
-    subsystem (``W ż = -(I ⊗ B^T) η``, ``W ε̇ = (I ⊗ A_o) η - (I ⊗ L_θ) ẑ - (H ⊗ B) u``, and
-    ``u`` depends on ``e`` and ``η`` only), whose matrices are ``I ⊗ X + H ⊗ Y``: per eigenvalue
-    μ of H it is the 5-state mode ``ė = A e + B u``, ``η̇ = A_o η - L_θ ẑ - μ B u``,
-    ``ż = -B^T η``, ``u = -c̄ μ K e - c̄ K η``.  The rest (the kernel of W) is a cascade of
-    copies of one link's observer ``ε̇ = A_o ε - L_θ z``, ``ż = -B^T ε``.  The monodromy's
-    spectrum is the union of the modes' and the link's (similarity does not change eigenvalues),
-    so this is the exact periodic limit at grid resolution — for N = 1000 as for N = 10 — and
-    the tests tie it to the monodromy of the whole loop.  This is a reference for the
-    certificates (no aperiodic or asynchronous sampling can be certified beyond it), not one.
-    """
-    from scipy.linalg import expm
-
+def _synchronous_flows(block, theta, lam, cbar):
+    """The flow matrices of the synchronous reduction of :func:`periodic_limit`: the 3-state
+    link observer ``(ε, z)`` and one 5-state mode ``(e, η, ẑ)`` per distinct eigenvalue of the
+    block's H; the last state of each is the one reset at the sampling instants."""
     Lt = np.array([[2.0 * theta], [theta**2]])
     Ao = _A - Lt @ _C
     K = np.array([[lam**2, 2.0 * lam]])
@@ -845,7 +832,45 @@ def periodic_limit(block, theta, lam, cbar, hmax=2.0, steps=400):
         M[2:4, 4] = -Lt[:, 0]
         M[4, 2:4] = -_B[:, 0]
         flows.append(M)
-    for h in np.linspace(hmax / steps, hmax, steps):
+    return flows
+
+
+def continuous_abscissa(block, theta, lam, cbar):
+    """The spectral abscissa (largest real part of an eigenvalue) of the block's loop under
+    continuous measurement (``τ_M -> 0``: ``ẑ ≡ 0``), from the modes of :func:`periodic_limit`
+    with their reset state removed.  Negative exactly when continuous-time consensus holds;
+    :func:`synth.netcert.tune` uses it to move towards stabilising gains."""
+    return float(max(np.linalg.eigvals(M[:-1, :-1]).real.max()
+                     for M in _synchronous_flows(block, theta, lam, cbar)))
+
+
+def periodic_limit(block, theta, lam, cbar, hmax=2.0, steps=400):
+    """First period ``h`` (on a grid of ``steps`` values up to ``hmax``) at which synchronous
+    periodic sampling of every link is no longer stable; ``inf`` if none.
+
+    Under synchronous sampling the aggregates ``(e, η = (W ⊗ I) ε, ẑ = W z)`` form a closed
+    subsystem (``W ż = -(I ⊗ B^T) η``, ``W ε̇ = (I ⊗ A_o) η - (I ⊗ L_θ) ẑ - (H ⊗ B) u``, and
+    ``u`` depends on ``e`` and ``η`` only), whose matrices are ``I ⊗ X + H ⊗ Y``: per eigenvalue
+    μ of H it is the 5-state mode ``ė = A e + B u``, ``η̇ = A_o η - L_θ ẑ - μ B u``,
+    ``ż = -B^T η``, ``u = -c̄ μ K e - c̄ K η``.  The rest (the kernel of W) is a cascade of
+    copies of one link's observer ``ε̇ = A_o ε - L_θ z``, ``ż = -B^T ε``.  The monodromy's
+    spectrum is the union of the modes' and the link's (similarity does not change eigenvalues),
+    so this is the exact periodic limit at grid resolution — for N = 1000 as for N = 10 — and
+    the tests tie it to the monodromy of the whole loop.  This is a reference for the
+    certificates (no aperiodic or asynchronous sampling can be certified beyond it), not one.
+    """
+    return first_unstable_period(block, theta, lam, cbar, np.linspace(hmax / steps, hmax, steps))
+
+
+def first_unstable_period(block, theta, lam, cbar, periods):
+    """The first of ``periods`` (in the order given) at which synchronous periodic sampling of
+    the block's links is unstable (the monodromy of :func:`periodic_limit`'s reduction has an
+    eigenvalue of modulus >= 1); ``inf`` if none.  Each answer is exact for its period, so an
+    unstable period in ``(τ_m, τ_M]`` proves that no certificate can hold at ``τ_M``."""
+    from scipy.linalg import expm
+
+    flows = _synchronous_flows(block, theta, lam, cbar)
+    for h in periods:
         for M in flows:
             n = M.shape[0] - 1  # the last state is the reset one
             if np.max(np.abs(np.linalg.eigvals(expm(M * h)[:n, :n]))) >= 1:

@@ -12,7 +12,7 @@ from scipy.linalg import expm
 
 from synth.exceptions import InputError
 from synth.graph import Network
-from synth.netcert import certify_network, check_size, tune
+from synth.netcert import certify_network, check_size, screen, tune
 from synth.sampled import consensus_loop
 from synth.spectral import (
     block_data,
@@ -310,9 +310,60 @@ def test_tune_result_does_not_depend_on_jobs():
     net = undirected_ring(10)  # one block of 10 followers: the modal form (fast)
     one = tune(net, 0.01, method="spectral", budget=7, start=(8.0, 0.8, 1.0), jobs=1)
     two = tune(net, 0.01, method="spectral", budget=7, start=(8.0, 0.8, 1.0), jobs=2)
-    assert len(one.evaluated) == 7 and one.decay_rate > 0
+    assert sum(not e["screened"] for e in one.evaluated) == 7 and one.decay_rate > 0
     assert one.gains == two.gains and one.evaluated == two.evaluated
     assert one.decay_rate == two.decay_rate  # same computations in the same order
+
+
+def test_screen_decisions_are_exact_on_the_whole_loop():
+    """What the tuner's screen rules out is truly not certifiable, checked on the whole loop
+    (not the modal reduction): on the directed 6-ring with (26, 5, 1) the continuous-time
+    loop has an eigenvalue in the right half plane (c̄ μ λ too large against θ); with
+    (12, 1.2, 1) it is Hurwitz but synchronous periodic sampling is unstable at the screened
+    period 0.0375 s < τ_M = 0.05 s.  Both abscissae agree
+    with the whole loop's to 1e-9 relative (one 6 x 6 and one 46 x 46 eigenproblem)."""
+    net = ring(6)
+    a_bad, _ = screen(net, 26.0, 5.0, 1.0, 0.05)
+    whole = np.linalg.eigvals(consensus_loop(net, 26.0, 5.0, 1.0).A).real.max()
+    assert a_bad > 0 and a_bad == pytest.approx(whole, rel=1e-9)
+    a, limit = screen(net, 12.0, 1.2, 1.0, 0.05)
+    system = consensus_loop(net, 12.0, 1.2, 1.0)
+    assert a < 0 and a == pytest.approx(np.linalg.eigvals(system.A).real.max(), rel=1e-9)
+    assert limit <= 0.05
+    assert monodromy_radius(system, limit, [0.0] * system.L) >= 1
+    # and a loop it lets through is stable at every period it screened up to tau_M
+    a, limit = screen(net, 12.0, 0.4, 1.0, 0.05)
+    system = consensus_loop(net, 12.0, 0.4, 1.0)
+    assert a < 0 and limit > 0.05
+    assert all(monodromy_radius(system, f * 0.05, [0.0] * system.L) < 1
+               for f in (0.25, 0.5, 0.75, 1.0))
+
+
+def test_tune_walks_from_an_unstable_start_to_certified_gains(monkeypatch):
+    """On the directed 10-ring the default start (θ τ_M = 1.3, λ = 0.1 θ, c̄ = 1) does not
+    stabilise even the continuous-time loop: the search climbs the screen's surrogate until a
+    candidate passes, then certifies.  No LMI is solved for a screened-out candidate."""
+    import synth.netcert as netcert
+
+    net = ring(10)
+    solved = []
+    beats = netcert._beats
+
+    def counting(network, theta, lam, cbar, *rest):
+        solved.append((theta, lam, cbar))
+        return beats(network, theta, lam, cbar, *rest)
+
+    monkeypatch.setattr(netcert, "_beats", counting)
+    result = tune(net, 0.05, method="spectral", budget=6)
+    first = result.evaluated[0]
+    assert first["screened"] and first["abscissa"] > 0 and first["decay_rate"] == -1.0
+    assert result.decay_rate > 0 and result.certificate.certified
+    attempted = [(e["theta"], e["lambda"], e["cbar"]) for e in result.evaluated
+                 if not e["screened"]]
+    assert solved == attempted and 0 < len(solved) <= 6
+    assert result.screened == len(result.evaluated) - len(solved)
+    g = result.gains
+    assert screen(net, g["theta"], g["lambda"], g["cbar"], 0.05)[0] < 0
 
 
 @pytest.mark.parametrize("jobs", [0, -1, 1.5, True])

@@ -8,9 +8,11 @@ certifies every block with a method of :mod:`synth.certify` (one monolithic LMI 
 states and clocks) or with the scalable certificate of :mod:`synth.spectral` (one link LMI and
 one small LMI per eigenvalue of the block's H; it never forms the loop's matrices).  ``auto``
 chooses by size (:func:`_blocks`) and the report names the method of every block: the
-monolithic LMI is the tighter one on small blocks (it certifies τ_M = 0.04 s on the cyclic block
-of a 10-follower random digraph whose periodic limit is 0.075 s, where the spectral certificate
-reaches 0.012 s), but one solve of it costs 6-17 s there and it cannot reach fleets.  The whole
+monolithic LMI with a full Lyapunov matrix is tight on small blocks (it certifies τ_M =
+0.041 s on the cyclic 5-follower block of a 10-follower random digraph whose periodic limit is
+0.074 s), but one solve of it costs 6-17 s there and it cannot reach fleets; the spectral
+certificate's dense form (:mod:`synth.dense`) reaches 0.040 s on that block with one solve of
+about 1 s per step.  The whole
 loop is certified when every block is; its certified decay rate is the smallest block rate
 (any smaller rate holds for the cascade) and its largest certified ``τ_M`` the smallest block
 value.  The ultimate bound for a bounded leader input is certified on the whole loop.

@@ -60,17 +60,12 @@ Then the loop is exponentially stable with rate α for every independent samplin
 with intervals at most ``τ_M``: ``V = n_c^{-2} Σ_k x_k^* X_k x_k + Σ_l |w_l| V_l``
 (``x = (V^{-1} ⊗ I)(e, φ, ζ)``) satisfies ``V̇ + 2αV <= 0``.
 
-Conditions 2 and 3 may be replaced by
-
-2'. (*network*, used for blocks of at most :data:`DENSE_NETWORK_LIMIT` followers) a symmetric
-   ``P ≻ 0`` (``6n x 6n``) and scalings ``σ_i >= 1`` satisfy, in real coordinates
-   (:func:`network_matrices`), ``[[He(P Â) + 2αP + γ² C_r^T diag(M_π σ) C_r, P B̂],
-   [B̂^T P, -diag(σ_i / c_i)]] ≺ 0`` with ``(M_π σ)_j = H_jj σ_j + Σ_i a_ij σ_i``;
-
-and then ``V = x^T P x + Σ_l σ_{i(l)} |w_l| V_l`` satisfies ``V̇ + 2αV <= 0``: the proof below
-with the link weights ``ρ_l = σ_{i(l)} |w_l|``, for which Cauchy–Schwarz gives
-``Σ_{l ∈ in(i)} σ_i |w_l| z_l² >= σ_i ẑ_i² / c_i`` and
-``Σ_l σ_{i(l)} |w_l| γ² r_{s(l)}² = γ² Σ_j (M_π σ)_j r_j²``.  No eigenvectors enter, so no κ.
+For blocks of at most :data:`DENSE_NETWORK_LIMIT` followers, conditions 1–3 are replaced by
+the dense form of :mod:`synth.dense` (its theorem and proof are in that module): one LMI over
+the network state and every link's ``z_l``, solved together with one Wirtinger LMI per link,
+each link with its own supply ``g_l r² + 2 b_l r z - ρ_l z²``.  No eigenvectors enter (no κ),
+and the cross term ``b_l`` keeps the phase of the sampling deviation that the tie below throws
+away.
 
 *Proof.* Summing the mode inequalities, ``Σ_k (V̇_k + 2αV_k) <= ||ẑ_m||² - g² ||r_m||²`` in
 modal coordinates (``ẑ = V ẑ_m``, ``r = V r_m``; condition 3 covers E).  With
@@ -194,14 +189,16 @@ def link_matrices(theta, lam):
     return Mx, Mz, Cy
 
 
-def _link_lmi(theta, lam, tau_M, alpha, P, Wz, gamma2):
-    """The link LMI matrix (4 x 4) from its variables (numpy; the definition of condition 1)."""
+def _link_lmi(theta, lam, tau_M, alpha, P, Wz, gamma2, rho=1.0, beta=0.0):
+    """The link LMI matrix (4 x 4) from its variables (numpy; the definition of condition 1,
+    with the supply ``γ² r² - z²``; the dense form of :mod:`synth.dense` uses the general
+    supply ``γ² r² + 2β r z - ρ z²``)."""
     Mx, Mz, Cy = link_matrices(theta, lam)
     Jx, Jz, Jv = np.eye(4)[:2], np.eye(4)[2:3], np.eye(4)[3:4]
     X = Jx.T @ P @ Mx
     return (X + X.T + 2 * alpha * Jx.T @ P @ Jx + tau_M**2 * Wz * Mz.T @ Mz
             - (math.pi**2 / 4) * math.exp(-2 * alpha * tau_M) * Wz * Jz.T @ Jz
-            + Cy.T @ Cy - gamma2 * Jv.T @ Jv)
+            + rho * Cy.T @ Cy - gamma2 * Jv.T @ Jv - beta * (Jv.T @ Cy + Cy.T @ Jv))
 
 
 @dataclass
@@ -435,6 +432,10 @@ class BlockData:
     c: np.ndarray
     d: np.ndarray
     links: int
+    #: ``(receiver, sender, w)`` per observer link of the block's followers, block positions
+    #: (0-based), sender -1 for the leader and for followers of earlier blocks (their inputs
+    #: are exogenous to the block); the dense form (:mod:`synth.dense`) needs them one by one.
+    link_list: tuple = ()
 
     def signature(self):
         import hashlib
@@ -442,7 +443,7 @@ class BlockData:
         h = hashlib.sha256()
         for M in (self.H, self.c, self.d):
             h.update(np.ascontiguousarray(M, dtype=float).tobytes())
-        h.update(repr((self.H.shape, self.links)).encode())
+        h.update(repr((self.H.shape, self.links, self.link_list)).encode())
         return h.hexdigest()
 
 
@@ -465,19 +466,25 @@ def block_data(network, nodes):
     out = np.zeros(len(nodes))
     degree = np.zeros(len(nodes))
     links = 0
+    link_list = []
     pin = network.pinning
     for j, i, a in network.edges:
         i0, j0 = i - 1, j - 1
         if i0 in pos:
             degree[pos[i0]] += a
             links += 1
+            link_list.append((pos[i0], pos.get(j0, -1), -float(a)))
             if j0 in pos:
                 Hs[pos[i0], pos[j0]] -= a
                 out[pos[j0]] += a
     for v, k in pos.items():
         Hs[k, k] = degree[k] + pin[v]
         links += 1 + (pin[v] > 0)
-    return BlockData(nodes, Hs, 2 * np.diag(Hs), np.diag(Hs) + out, links)
+        link_list.append((k, k, float(Hs[k, k])))
+        if pin[v] > 0:
+            link_list.append((k, -1, -float(pin[v])))
+    return BlockData(nodes, Hs, 2 * np.diag(Hs), np.diag(Hs) + out, links,
+                     tuple(sorted(link_list)))
 
 
 @dataclass
@@ -571,6 +578,12 @@ def _distinct_modes(mu):
     return keep, seen
 
 
+#: Blocks of at most this many followers take the dense form (:mod:`synth.dense`: one LMI of
+#: ``6n + L`` rows, no eigenvectors, so no κ).  Measured on the 10-follower random digraphs:
+#: a 5-follower block (19 links) about 1 s per solve, an 8-follower one (27 links) about 6 s.
+DENSE_NETWORK_LIMIT = 8
+
+
 def _form(block, form):
     if form == "auto":
         return "dense" if block.H.shape[0] <= DENSE_NETWORK_LIMIT else "modal"
@@ -590,10 +603,13 @@ def certify_block(block, theta, lam, cbar, tau_M, alpha=0.0, link=None, progress
         A link certificate for the same ``(θ, λ, τ_M, α)`` (shared by all blocks); verified
         again here.
     form : {"auto", "modal", "dense"}
-        Condition 2 (modes) or 2' (one network LMI, for blocks of at most
-        :data:`DENSE_NETWORK_LIMIT` followers with ``auto``).
+        Conditions 1–3 (modes), or the dense form of :mod:`synth.dense` (one LMI over the
+        network and the links, for blocks of at most :data:`DENSE_NETWORK_LIMIT` followers
+        with ``auto``; ``link`` is then unused).
     """
     if _form(block, form) == "dense":
+        from .dense import certify_block_dense
+
         return certify_block_dense(block, theta, lam, cbar, tau_M, alpha)
     _gains_check(theta, lam, cbar)
     start = time.perf_counter()
@@ -652,6 +668,10 @@ def verify_block(block, theta, lam, cbar, cert):
         ``kappa``, ``residual`` (the bound of condition 3), ``margin`` (the smallest relative
         margin) and ``failed`` (the first condition that failed, or None).
     """
+    if cert.form == "dense":
+        from .dense import verify_dense
+
+        return verify_dense(block, theta, lam, cbar, cert)
     checks = {"failed": None}
     link = cert.link
     if link is None or (link.theta, link.lam, link.tau_M, link.alpha) != (
@@ -663,15 +683,6 @@ def verify_block(block, theta, lam, cbar, cert):
     if not ok:
         checks["failed"] = "condition 1 (link LMI)"
         return False, checks
-    if cert.form == "dense":
-        ok, nmargin, reason = _verify_network(block, theta, lam, cbar, cert)
-        checks["network"] = nmargin
-        checks["form"] = "dense"
-        if not ok:
-            checks["failed"] = reason
-            return False, checks
-        checks["margin"] = float(min(lmargin, nmargin))
-        return True, checks
     checks["form"] = "modal"
     mu, n_d, n_c, kappa, E_norm = _modal(block)
     g2 = (link.gamma * n_d * n_c) ** 2
@@ -765,7 +776,9 @@ def block_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=5e-3, progress=Non
     Returns ``(tau, BlockCertificate)`` or ``(None, None)``.
     """
     if _form(block, form) == "dense":
-        return _dense_max_tau(block, theta, lam, cbar, alpha, rel_tol, progress)
+        from .dense import dense_max_tau
+
+        return dense_max_tau(block, theta, lam, cbar, alpha, progress=progress)
     lo, hi = 0.0, 1e-3 / max(theta, 1e-12)
     while _estimate_ok(block, theta, lam, cbar, hi, alpha)[0]:
         lo, hi = hi, hi * 2
@@ -790,7 +803,9 @@ def block_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, p
     """The largest certified decay rate of a block at ``τ_M``; ``(None, None)`` if not even
     α = 0 is certified."""
     if _form(block, form) == "dense":
-        return _dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress)
+        from .dense import dense_decay_rate
+
+        return dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress)
     if not _estimate_ok(block, theta, lam, cbar, tau_M, 0.0)[0]:
         return None, None
     lo = 0.0
@@ -939,241 +954,3 @@ def ultimate_bound(network, theta, lam, cbar, tau_M, delta0, progress=None):
     bound = (math.sqrt(network.N) * float(np.linalg.norm(V, 2)) * n_c
              * math.sqrt(M / (alpha * lam_min)) * delta0)
     return bound, alpha
-
-
-# ------------------------------------------------- condition 2 without the modes (small blocks)
-#: Blocks of at most this many followers take condition 2' (one dense network LMI, no
-#: eigenvectors, so no κ): its LMI has 7 rows and a 6 x 6 block of P per follower.  Measured on
-#: the 10-follower random digraphs: a 5-follower block 0.5 s per solve (τ_M 0.035 s against the
-#: modal 0.012 s), an 8-follower block about 5 s (0.048 s against 0.010 s).
-DENSE_NETWORK_LIMIT = 8
-
-
-def network_matrices(block, theta, lam, cbar):
-    """``(Â, B̂, C_r, M_π)`` of the block's network subsystem in real coordinates (condition 2').
-
-    ``x = (x_1, ..., x_n)``, ``x_i = (e_i, φ_i, ζ_i)``: ``ẋ = Â x + B̂ ẑ``, ``r = C_r x`` with
-    ``Â = I ⊗ F_0 + H ⊗ F_1`` (the mode matrix of :func:`mode_matrices` is ``F_0 + μ F_1``),
-    ``B̂ = I ⊗ B_z``, ``C_r = I ⊗ c_r``; ``M_π = diag(H) + A_b^T`` maps the receivers' scalings
-    σ to the senders' weights ``π_j = H_jj σ_j + Σ_i a_ij σ_i``.
-    """
-    A0, Bz, Cr = mode_matrices(0.0, theta, lam, cbar)
-    A1 = mode_matrices(1.0, theta, lam, cbar)[0] - A0
-    n = block.H.shape[0]
-    eye = np.eye(n)
-    Ahat = np.kron(eye, A0.real) + np.kron(block.H, A1.real)
-    Bhat = np.kron(eye, Bz.real)
-    Chat = np.kron(eye, Cr.real)
-    adjacency = np.diag(np.diag(block.H)) - block.H  # a_ij >= 0 off the diagonal
-    Mpi = np.diag(np.diag(block.H)) + adjacency.T
-    return Ahat, Bhat, Chat, Mpi
-
-
-def _network_lmi(block, theta, lam, cbar, alpha, g2, P, sigma):
-    """Condition 2' (numpy): ``[[He(P Â) + 2αP + g² C_r^T diag(π) C_r, P B̂],
-    [B̂^T P, -diag(σ_i / c_i)]]`` with ``π = M_π σ``."""
-    Ahat, Bhat, Chat, Mpi = network_matrices(block, theta, lam, cbar)
-    pi = Mpi @ sigma
-    top = P @ Ahat
-    n = len(sigma)
-    M = np.zeros((7 * n, 7 * n))
-    M[:6 * n, :6 * n] = top + top.T + 2 * alpha * P + g2 * Chat.T @ (pi[:, None] * Chat)
-    M[:6 * n, 6 * n:] = P @ Bhat
-    M[6 * n:, :6 * n] = (P @ Bhat).T
-    M[6 * n:, 6 * n:] = -np.diag(sigma / block.c)
-    return M
-
-
-_NETWORK_PROBLEMS = {}
-
-
-def _network_problem(n):
-    """The cvxpy problem of condition 2' for blocks of n followers (DPP: compiled once)."""
-    import cvxpy as cp
-
-    if n in _NETWORK_PROBLEMS:
-        return _NETWORK_PROBLEMS[n]
-    P = cp.Variable((6 * n, 6 * n), symmetric=True)
-    sigma = cp.Variable(n)
-    Ahat = cp.Parameter((6 * n, 6 * n))
-    Bhat = cp.Parameter((6 * n, n))
-    # g² C_r^T diag(M_π σ) C_r = Σ_i σ_i Q_i with Q_i = g² Σ_j (M_π)_ji C_j^T C_j
-    Qs = [cp.Parameter((6 * n, 6 * n), symmetric=True) for _ in range(n)]
-    cinv = cp.Parameter(n, nonneg=True)
-    two_alpha = cp.Parameter(nonneg=True)
-    top = P @ Ahat
-    Q = sum(sigma[i] * Qs[i] for i in range(n))
-    PB = P @ Bhat
-    M = cp.bmat([[top + top.T + two_alpha * P + Q, PB],
-                 [PB.T, -cp.diag(cp.multiply(cinv, sigma))]])
-    cons = [P >> 1e-9 * np.eye(6 * n), sigma >= 1, (M + M.T) / 2 << -MODE_MARGIN * np.eye(7 * n)]
-    prob = cp.Problem(cp.Minimize(0), cons)
-    _NETWORK_PROBLEMS[n] = (prob, P, sigma, Ahat, Bhat, Qs, cinv, two_alpha)
-    return _NETWORK_PROBLEMS[n]
-
-
-def solve_network(block, theta, lam, cbar, alpha, g2):
-    """Condition 2' for one block: ``(P, σ)`` or None (cvxpy + Clarabel)."""
-
-
-    n = block.H.shape[0]
-    prob, P, sigma, Ahat, Bhat, Qs, cinv, two_alpha = _network_problem(n)
-    A_, B_, C_, M_ = network_matrices(block, theta, lam, cbar)
-    Ahat.value, Bhat.value = A_, B_
-    rows = [C_[j:j + 1].T @ C_[j:j + 1] for j in range(n)]
-    for i in range(n):
-        Qs[i].value = g2 * sum(M_[j, i] * rows[j] for j in range(n) if M_[j, i] != 0)
-    cinv.value = 1.0 / block.c
-    two_alpha.value = 2 * alpha
-    if not _solved(prob, P):
-        return None
-    return np.array(P.value), np.array(sigma.value)
-
-
-def _verify_network(block, theta, lam, cbar, cert):
-    """Re-check condition 2' of a dense certificate: ``(ok, margin or None, reason)``."""
-    P, sigma = cert.network
-    P = (P + P.T) / 2
-    if not (np.all(np.isfinite(P)) and np.all(np.isfinite(sigma)) and np.all(sigma > 0)
-            and P.shape == (6 * len(sigma), 6 * len(sigma)) and len(sigma) == len(block.c)):
-        return False, None, "condition 2' (the network certificate is malformed)"
-    if np.linalg.eigvalsh(P)[0] <= VERIFY_TOLERANCE * np.abs(P).max():
-        return False, None, "condition 2' (P is not positive definite)"
-    M = _network_lmi(block, theta, lam, cbar, cert.alpha, cert.link.gamma**2, P, sigma)
-    eig = np.linalg.eigvalsh((M + M.T) / 2)
-    margin = -eig[-1] / max(abs(eig[0]), abs(eig[-1]), 1e-300)
-    if not margin > VERIFY_TOLERANCE:
-        return False, margin, f"condition 2' (network LMI margin {margin:.3g})"
-    return True, float(margin), None
-
-
-def certify_block_dense(block, theta, lam, cbar, tau_M, alpha=0.0, network=None):
-    """Certify a block with conditions 1 and 2' (no eigendecomposition; small blocks).
-
-    ``network``: a ``(P, σ)`` found for a larger link gain (condition 2' is monotone in g²), to
-    be re-verified instead of solved again.
-    """
-    _gains_check(theta, lam, cbar)
-    start = time.perf_counter()
-    link = certify_link(theta, lam, tau_M, alpha)
-    out = BlockCertificate(False, "", tau_M, alpha, link, form="dense")
-    if link is None:
-        out.status = "not certified: no link certificate at this tau_M and rate"
-        return out
-    out.g2 = link.gamma**2
-    if network is None:
-        network = solve_network(block, theta, lam, cbar, alpha, out.g2)
-    if network is None:
-        out.status = (f"not certified: the network LMI (condition 2') has no solution for the "
-                      f"link gain {link.gamma:.4g}")
-        return out
-    out.network = network
-    ok, checks = verify_block(block, theta, lam, cbar, out)
-    out.checks, out.margin, out.certified = checks, checks.get("margin"), ok
-    out.status = "certified" if ok else f"not certified: verification failed ({checks['failed']})"
-    out.seconds = time.perf_counter() - start
-    return out
-
-
-def _dense_max_gain(block, theta, lam, cbar, alpha, rel_tol=3e-2, progress=None):
-    """The largest link gain g for which condition 2' is solvable (bisection on log g), with
-    its ``(P, σ)``; ``(0.0, None)`` when none is.
-
-    The bracket: condition 2' restricted to one follower's mode needs ``g |T_k| < 1`` for
-    every eigenvalue (an upper bound), and the modal tie's ``1/(n_d n_c max_k |T_k|)`` is
-    where the search starts (usually solvable: condition 2 with the same g implies a network
-    storage function, though not necessarily one with this structure of scalings).
-    """
-    mu, n_d, n_c, kappa, E_norm = _modal_cached(block)
-    gains = mode_gains(mu, theta, lam, cbar, alpha)
-    if not np.all(np.isfinite(gains)):
-        return 0.0, None
-    hi = 1.0 / float(np.max(gains))
-    g = hi / max(n_d * n_c, 1.0) if np.isfinite(n_d * n_c) else hi / 100
-    lo, lo_sol = 0.0, None
-    for _ in range(12):  # a solvable g below the bound
-        sol = solve_network(block, theta, lam, cbar, alpha, g * g)
-        if progress is not None:
-            progress.update(1, status=f"network gain >= {g:.4g}?")
-        if sol is not None:
-            lo, lo_sol = g, sol
-            break
-        hi, g = g, g / 4
-    else:
-        return 0.0, None
-    while hi - lo > rel_tol * lo:
-        mid = math.sqrt(lo * hi)
-        sol = solve_network(block, theta, lam, cbar, alpha, mid * mid)
-        if sol is not None:
-            lo, lo_sol = mid, sol
-        else:
-            hi = mid
-        if progress is not None:
-            progress.update(1, status=f"network gain in [{lo:.4g}, {hi:.4g}]")
-    return lo, lo_sol
-
-
-def _dense_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=5e-3, progress=None):
-    g_max, network = _dense_max_gain(block, theta, lam, cbar, alpha, progress=progress)
-    if network is None:
-        return None, None
-    lo, hi = 0.0, 1e-3 / theta
-    while True:  # the link gain grows with τ: bisect γ(τ) <= g_max
-        link = certify_link(theta, lam, hi, alpha)
-        if link is None or link.gamma > g_max:
-            break
-        lo, hi = hi, 2 * hi
-        if hi > 1e3:
-            break
-    if lo == 0.0:
-        return None, None
-    while hi - lo > rel_tol * lo:
-        mid = (lo + hi) / 2
-        link = certify_link(theta, lam, mid, alpha)
-        if link is not None and link.gamma <= g_max:
-            lo = mid
-        else:
-            hi = mid
-    for _ in range(10):
-        cert = certify_block_dense(block, theta, lam, cbar, lo, alpha, network)
-        if cert.certified:
-            return lo, cert
-        lo *= 0.98
-    return None, None
-
-
-def _dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None,
-                      progress=None):
-    def attempt(a):
-        cert = certify_block_dense(block, theta, lam, cbar, tau_M, a)
-        if progress is not None:
-            progress.update(1, status=f"alpha = {a:.4g}: {cert.certified}")
-        return cert
-
-    best = None
-    if lower:
-        c = attempt(float(lower))
-        if c.certified:
-            best, lo, hi = c, float(lower), 1.5 * float(lower)
-    if best is None:
-        c = attempt(0.0)
-        if not c.certified:
-            return None, None
-        best, lo, hi = c, 0.0, 1.0
-    while True:
-        c = attempt(hi)
-        if not c.certified:
-            break
-        best, lo, hi = c, hi, hi * 4
-        if hi > 1e4:
-            return lo, best
-    while hi - lo > rel_tol * max(lo, 1e-9):
-        mid = (lo + hi) / 2 if lo > 0 else hi / 4
-        c = attempt(mid)
-        if c.certified:
-            best, lo = c, mid
-        else:
-            hi = mid
-        if lo == 0 and hi < 1e-8:
-            break
-    return lo, best

@@ -36,3 +36,5 @@ def test_notebook_executes(path, tmp_path):
         assert "certified below the periodic limit: True" in outputs
         assert "every mode is Hurwitz exactly when the continuous-time loop is: True" in outputs
         assert "kappa = 1: True" in outputs
+        assert "the dense certificate proves dV/dt < 0 between resets: True" in outputs
+        assert "the phase terms are needed at this tau_M: True" in outputs

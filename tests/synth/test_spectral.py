@@ -239,34 +239,59 @@ def test_certificate_for_other_gains_is_rejected(certified_ring):
 def dense_ring():
     net = ring(6, pinned=(0, 3), chord=(1, 4))
     block = block_data(net, range(net.N))
-    cert = certify_block(block, 8.0, 0.8, 1.0, 0.06, form="dense")
+    cert = certify_block(block, 8.0, 0.8, 1.0, 0.09, form="dense")
     assert cert.certified and cert.form == "dense", cert.status
     return block, cert
 
 
 def test_dense_form_is_tighter_than_the_modal_one(dense_ring):
     """On this non-normal 6-follower block the modal tie loses the eigenvector conditioning
-    (it reaches 0.043 s): the modal form cannot certify τ_M = 0.06 s, the dense form does
-    (it reaches 0.086 s; the synchronous periodic limit is checked against it below)."""
+    (it reaches 0.043 s): the modal form cannot certify τ_M = 0.06 s, the dense form certifies
+    0.09 s (it reaches 0.0957 s; the synchronous periodic limit 0.189 s is checked against it
+    below)."""
     block, cert = dense_ring
     assert not certify_block(block, 8.0, 0.8, 1.0, 0.06, form="modal").certified
-    assert periodic_limit(block, 8.0, 0.8, 1.0, 1.0, 1000) > 0.06
+    assert periodic_limit(block, 8.0, 0.8, 1.0, 1.0, 1000) > 0.09
     assert verify_block(block, 8.0, 0.8, 1.0, cert)[0]
 
 
-@pytest.mark.parametrize("tamper", ["P", "sigma", "tau", "gains", "graph"])
+@pytest.mark.parametrize("tamper", ["P", "rho", "no-phase", "phase", "link", "swap", "tau",
+                                    "gains", "graph"])
 def test_tampered_dense_certificates_are_rejected(dense_ring, tamper):
+    """Each part of a dense certificate is re-checked: the network's P, a link's supply weight
+    ρ_l scaled by 0.1, the phase multipliers b_l removed or scaled by 10, one link's storage
+    P_l scaled, the certificates of two links with different senders swapped, the certificate
+    re-checked at τ_M x 1.1, for other gains, or for another graph."""
     block, cert = dense_ring
-    P, sigma = cert.network
+    d = cert.network
     gains = (8.0, 0.8, 1.0)
     if tamper == "P":
-        cert = dataclasses.replace(cert, network=(P * np.diag([1.0] * (len(P) - 1) + [0.2]),
-                                                  sigma))
-    elif tamper == "sigma":
-        cert = dataclasses.replace(cert, network=(P, sigma * np.r_[0.1, [1.0] * 5]))
+        P = d.P * np.diag([1.0] * (len(d.P) - 1) + [0.2])
+        cert = dataclasses.replace(cert, network=dataclasses.replace(d, P=P))
+    elif tamper == "rho":
+        rho = d.rho.copy()
+        rho[0] *= 0.1
+        cert = dataclasses.replace(cert, network=dataclasses.replace(d, rho=rho))
+    elif tamper == "no-phase":  # at 0.09 s the certificate needs its phase terms
+        cert = dataclasses.replace(cert, network=dataclasses.replace(d, b=0 * d.b))
+    elif tamper == "phase":
+        cert = dataclasses.replace(cert, network=dataclasses.replace(d, b=10 * d.b))
+    elif tamper == "link":
+        link_P = d.link_P.copy()
+        link_P[1] *= 0.5
+        cert = dataclasses.replace(cert, network=dataclasses.replace(d, link_P=link_P))
+    elif tamper == "swap":
+        senders = [s for _, s, _ in block.link_list]
+        i = next(k for k in range(len(senders)) if senders[k] >= 0)
+        j = next(k for k in range(len(senders)) if senders[k] >= 0 and senders[k] != senders[i]
+                 and abs(d.g[k] - d.g[i]) > 1e-3 * abs(d.g[i]))
+        order = list(range(len(senders)))
+        order[i], order[j] = j, i
+        swapped = dataclasses.replace(d, rho=d.rho[order], g=d.g[order], b=d.b[order],
+                                      link_P=d.link_P[order], link_W=d.link_W[order])
+        cert = dataclasses.replace(cert, network=swapped)
     elif tamper == "tau":
-        cert = dataclasses.replace(cert, link=dataclasses.replace(cert.link, tau_M=0.066),
-                                   tau_M=0.066)
+        cert = dataclasses.replace(cert, tau_M=0.099)
     elif tamper == "gains":
         gains = (8.0, 0.8, 1.5)
     else:
@@ -443,13 +468,15 @@ def test_solutions_do_not_depend_on_the_call_history():
 
     code = ("import hashlib, numpy as np\n"
             "from synth.graph import Network\n"
-            "from synth.spectral import block_data, solve_network\n"
+            "from synth.dense import solve_dense\n"
+            "from synth.spectral import block_data\n"
             "net = Network([0, 1, 2, 3, 4, 5, 1], [1, 2, 3, 4, 5, 0, 4], np.ones(7),"
             " np.array([1.0, 0, 0, 1, 0, 0]))\n"
             "b = block_data(net, range(6))\n"
-            "if {first}: solve_network(b, 8, .8, 1, 0.2, 0.04**2)\n"
-            "P, s = solve_network(b, 8, .8, 1, 0.1, 0.05**2)\n"
-            "print(hashlib.sha256(P.tobytes() + s.tobytes()).hexdigest())\n")
+            "if {first}: solve_dense(b, 8, .8, 1, 0.04, 0.2)\n"
+            "d = solve_dense(b, 8, .8, 1, 0.05, 0.1)\n"
+            "print(hashlib.sha256(d.P.tobytes() + d.rho.tobytes() + d.b.tobytes())"
+            ".hexdigest())\n")
     outs = [subprocess.run([sys.executable, "-c", code.format(first=first)], check=True,
                            capture_output=True, text=True).stdout for first in (False, True)]
     assert outs[0] == outs[1] and len(outs[0].strip()) == 64

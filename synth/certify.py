@@ -528,7 +528,7 @@ def _solve(built):
             settings = ({"chordal_decomposition_compact": False}
                         if built.get("m", 0) >= LARGE_LMI else {})
             # warm_start=False: a re-used Clarabel solver object makes the answer depend on
-            # the previous solves (see synth.spectral._solve_fresh)
+            # the previous solves (see synth.splitloop._solve_fresh)
             built["problem"].solve(solver=cp.CLARABEL, warm_start=False, **settings)
         status = built["problem"].status
     except cp.error.SolverError as exc:

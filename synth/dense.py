@@ -14,7 +14,7 @@ after a sample), and such an operator is passive as well as small (for the pure 
 Theorem (dense certificate)
 ---------------------------
 Number the block's links ``l = 1..L`` (receiver ``i(l)``, sender ``s(l)``, weight ``w_l``;
-:attr:`synth.spectral.BlockData.link_list`), let ``W`` (``n x L``) hold ``w_l`` at
+:attr:`synth.splitloop.BlockData.link_list`), let ``W`` (``n x L``) hold ``w_l`` at
 ``(i(l), l)`` so that ``ẑ = W z``, and let ``x = (x_1, ..., x_n)``, ``x_i = (e_i, φ_i, ζ_i)``
 obey ``ẋ = Â x + B̂ ẑ``, ``r = C_r x`` (:func:`network_matrices`).  Suppose a symmetric ``P``
 (``6n x 6n``) and, for every link, ``ρ_l >= 1``, ``g_l``, ``b_l``, a symmetric ``P_l``
@@ -26,7 +26,7 @@ obey ``ẋ = Â x + B̂ ẑ``, ``r = C_r x`` (:func:`network_matrices`).  Suppos
    have no term: their input is exogenous to the block, ``g_l = b_l = 0``);
 2. (*links*) for every link, over ``(δ_l, z_l, r_l)``: ``He(J_δ^T P_l M_δ) + 2α J_δ^T P_l J_δ
    + τ_M² W_l M_z^T M_z - (π²/4) e^{-2ατ_M} W_l J_z^T J_z + ρ_l J_z^T J_z - g_l J_r^T J_r
-   - b_l He(J_r^T J_z) ≺ 0`` (:func:`synth.spectral.link_matrices`; for an exogenous link the
+   - b_l He(J_r^T J_z) ≺ 0`` (:func:`synth.splitloop.link_matrices`; for an exogenous link the
    same matrix without its ``r`` row and column);
 3. ``P ≻ 0`` and every ``P_l ≻ 0``.
 
@@ -61,7 +61,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .spectral import (
+from .splitloop import (
     MODE_MARGIN,
     VERIFY_TOLERANCE,
     BlockCertificate,
@@ -69,6 +69,7 @@ from .spectral import (
     _gains_check,
     _link_lmi,
     first_unstable_period,
+    link_matrices,
     mode_matrices,
 )
 
@@ -103,7 +104,7 @@ class DenseCertificate:
 def network_matrices(block, theta, lam, cbar):
     """``(Â, B̂, C_r, W, senders)`` of the block's network in real coordinates.
 
-    ``Â = I ⊗ F_0 + H ⊗ F_1`` (the mode matrix of :func:`synth.spectral.mode_matrices` is
+    ``Â = I ⊗ F_0 + H ⊗ F_1`` (the mode matrix of :func:`synth.splitloop.mode_matrices` is
     ``F_0 + μ F_1``), ``B̂ = I ⊗ B_z``, ``C_r = I ⊗ c_r``; ``W`` (``n x L``) the link weights
     by receiver; ``senders[l]`` the block position of link l's sender, -1 when exogenous.
     """
@@ -145,7 +146,7 @@ def network_lmi(block, theta, lam, cbar, alpha, cert):
 
 def link_lmi(theta, lam, tau_M, alpha, cert, k, exogenous):
     """Condition 2 for link k (numpy): 4 x 4 over ``(δ, z, r)``, 3 x 3 over ``(δ, z)`` for an
-    exogenous link (:func:`synth.spectral._link_lmi` with the link's supply)."""
+    exogenous link (:func:`synth.splitloop._link_lmi` with the link's supply)."""
     X = _link_lmi(theta, lam, tau_M, alpha, cert.link_P[k], cert.link_W[k], cert.g[k],
                   rho=cert.rho[k], beta=cert.b[k])
     return X[:3, :3] if exogenous else X
@@ -217,8 +218,6 @@ def solve_dense(block, theta, lam, cbar, tau_M, alpha=0.0, phase=True):
     import warnings
 
     import cvxpy as cp
-
-    from .spectral import link_matrices
 
     Ahat, Bhat, Chat, W, senders = network_matrices(block, theta, lam, cbar)
     n6, L = Ahat.shape[0], W.shape[1]
@@ -301,6 +300,20 @@ def _upper_tau(block, theta, lam, cbar):
                                  [k * step for k in range(1, 64 * _BRACKET_STEPS + 1)])
 
 
+def _verdicts(best, attempt, name, unit, progress):
+    """``ok(value)`` for a search: certify with ``attempt(value)``, keep every certified
+    certificate in ``best`` by value, report the verdict to ``progress``."""
+    def ok(value):
+        cert = attempt(value)
+        if progress is not None:
+            progress.update(1, status=f"{name} = {value:.4g} {unit}: {cert.certified}")
+        if cert.certified:
+            best[value] = cert
+        return cert.certified
+
+    return ok
+
+
 def dense_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=DENSE_REL_TOL, progress=None):
     """The largest certified ``τ_M`` of a block with the dense form: ``(tau, cert)`` or
     ``(None, None)``.
@@ -315,15 +328,8 @@ def dense_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=DENSE_REL_TOL, pro
     if not math.isfinite(h):
         h = 64.0 / theta
     best = {}
-
-    def ok(tau):
-        cert = certify_block_dense(block, theta, lam, cbar, tau, alpha)
-        if progress is not None:
-            progress.update(1, status=f"tau_M = {tau:.4g} s: {cert.certified}")
-        if cert.certified:
-            best[tau] = cert
-        return cert.certified
-
+    ok = _verdicts(best, lambda tau: certify_block_dense(block, theta, lam, cbar, tau, alpha),
+                   "tau_M", "s", progress)
     tau = h / 2
     if ok(tau):
         lo, hi = tau, min(tau * _UP, h)
@@ -345,15 +351,8 @@ def dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, p
     """The largest certified decay rate of a block at ``τ_M`` with the dense form;
     ``(None, None)`` if not even α = 0 is certified."""
     best = {}
-
-    def ok(a):
-        cert = certify_block_dense(block, theta, lam, cbar, tau_M, a)
-        if progress is not None:
-            progress.update(1, status=f"alpha = {a:.4g}: {cert.certified}")
-        if cert.certified:
-            best[a] = cert
-        return cert.certified
-
+    ok = _verdicts(best, lambda a: certify_block_dense(block, theta, lam, cbar, tau_M, a),
+                   "alpha", "1/s", progress)
     lo = 0.0
     if lower and ok(float(lower)):
         lo, hi = float(lower), 1.5 * float(lower)

@@ -108,7 +108,32 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .dense import certify_block_dense, dense_decay_rate, dense_max_tau, verify_dense
 from .exceptions import InputError
+from .splitloop import (  # noqa: F401  (re-exported: the public names of both certificates)
+    _A,
+    _B,
+    _C,
+    MODE_MARGIN,
+    SPECTRAL_LIMIT,
+    VERIFY_TOLERANCE,
+    BlockCertificate,
+    BlockData,
+    LinkCertificate,
+    _bisect,
+    _gains_check,
+    _link_lmi,
+    _solve_fresh,
+    _solved,
+    block_data,
+    certify_link,
+    continuous_abscissa,
+    first_unstable_period,
+    link_matrices,
+    mode_matrices,
+    periodic_limit,
+    verify_link,
+)
 
 __all__ = ["LinkCertificate", "ModeCertificate", "BlockCertificate", "link_matrices",
            "certify_link", "verify_link", "mode_matrices", "mode_gains", "block_data",
@@ -116,197 +141,12 @@ __all__ = ["LinkCertificate", "ModeCertificate", "BlockCertificate", "link_matri
            "periodic_limit", "first_unstable_period", "continuous_abscissa", "ultimate_bound",
            "observer_l1_gains", "MODE_MARGIN", "SPECTRAL_LIMIT"]
 
-#: Relative margin the verification demands of every LMI (as in :mod:`synth.certify`).
-VERIFY_TOLERANCE = 1e-9
-#: Strictness imposed in the solver on each mode LMI (relative to the supply's unit weight).
-MODE_MARGIN = 1e-7
-#: Followers in one strongly connected block above which the dense eigendecomposition of its
-#: H (N² complex numbers, O(N³) time) is refused: 20 000 followers need 6.4 GB for V alone.
-SPECTRAL_LIMIT = 20000
 #: Frequency grid of the gain estimates (rad/s, log-spaced, refined around the peak).  The
 #: estimates only choose what to certify; every claim rests on the verified LMIs.
 _GRID = np.logspace(-4, 4, 1601)
 
-_A = np.array([[0.0, 1.0], [0.0, 0.0]])
-_B = np.array([[0.0], [1.0]])
-_C = np.array([[1.0, 0.0]])
-
-
-def _gains_check(theta, lam, cbar):
-    for name, value in (("theta", theta), ("lambda", lam), ("cbar", cbar)):
-        if not (np.isfinite(value) and value > 0):
-            raise InputError(f"{name} must be finite and > 0, got {value!r}")
-
-
-# ------------------------------------------------------------------------------- the link
-
-def _solve_fresh(prob):
-    """Solve a cached (DPP) cvxpy problem with Clarabel from scratch.
-
-    cvxpy's default ``warm_start=True`` re-uses the previous Clarabel solver object through
-    its data update, and the answer then depends on what was solved before (measured: the
-    same parameters gave a different last bit after another solve).  Solving fresh makes
-    every certificate — and ``synth tune``'s choices — independent of the order of calls in
-    a process and of how many worker processes share the work.
-    """
-    import warnings
-
-    import cvxpy as cp
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        prob.solve(solver=cp.CLARABEL, warm_start=False)
-
-
-def _solved(prob, var):
-    """:func:`_solve_fresh`, then whether it is ``optimal`` with a value for ``var``."""
-    import cvxpy as cp
-
-    try:
-        _solve_fresh(prob)
-    except cp.error.SolverError:
-        return False
-    return prob.status == "optimal" and var.value is not None
-
-
-def link_matrices(theta, lam):
-    """The link subsystem ``(δ, z)`` with input ``r`` and output ``z`` (condition 1).
-
-    Returns ``(M_ξ, M_z, C_y)`` over ``[δ; z; r]``: ``δ̇ = A_o δ - L_θ z = M_ξ [δ; z; r]``,
-    ``ż = r - B^T δ = M_z [δ; z; r]``, ``z = C_y [δ; z; r]``.  ``lam`` is unused (the link
-    does not see the controller); it is kept so that every function takes the same gains.
-    """
-    Lt = np.array([[2.0 * theta], [theta**2]])
-    Ao = _A - Lt @ _C
-    Mx = np.zeros((2, 4))
-    Mx[:, 0:2] = Ao
-    Mx[:, 2] = -Lt[:, 0]
-    Mz = np.zeros((1, 4))
-    Mz[0, 0:2] = -_B[:, 0]
-    Mz[0, 3] = 1.0
-    Cy = np.zeros((1, 4))
-    Cy[0, 2] = 1.0
-    return Mx, Mz, Cy
-
-
-def _link_lmi(theta, lam, tau_M, alpha, P, Wz, gamma2, rho=1.0, beta=0.0):
-    """The link LMI matrix (4 x 4) from its variables (numpy; the definition of condition 1,
-    with the supply ``γ² r² - z²``; the dense form of :mod:`synth.dense` uses the general
-    supply ``γ² r² + 2β r z - ρ z²``)."""
-    Mx, Mz, Cy = link_matrices(theta, lam)
-    Jx, Jz, Jv = np.eye(4)[:2], np.eye(4)[2:3], np.eye(4)[3:4]
-    X = Jx.T @ P @ Mx
-    return (X + X.T + 2 * alpha * Jx.T @ P @ Jx + tau_M**2 * Wz * Mz.T @ Mz
-            - (math.pi**2 / 4) * math.exp(-2 * alpha * tau_M) * Wz * Jz.T @ Jz
-            + rho * Cy.T @ Cy - gamma2 * Jv.T @ Jv - beta * (Jv.T @ Cy + Cy.T @ Jv))
-
-
-@dataclass
-class LinkCertificate:
-    """A verified link certificate (condition 1): ``V̇_l + 2αV_l <= γ² v² - y²``."""
-
-    theta: float
-    lam: float
-    tau_M: float
-    alpha: float
-    gamma: float
-    P: np.ndarray = field(repr=False)
-    Wz: float = 0.0
-    margin: float = 0.0
-
-
-_LINK_PROBLEM = {}
-
-
-def _link_problem():
-    import cvxpy as cp
-
-    if "p" in _LINK_PROBLEM:
-        return _LINK_PROBLEM["p"]
-    P = cp.Variable((2, 2), symmetric=True)
-    Wz = cp.Variable(nonneg=True)
-    g2 = cp.Variable()
-    par = {"Mx": cp.Parameter((2, 4))}
-    par["MzMz"] = cp.Parameter((4, 4), symmetric=True)
-    par["CyCy"] = cp.Parameter((4, 4), symmetric=True)
-    par["two_alpha"] = cp.Parameter(nonneg=True)
-    par["pen"] = cp.Parameter(nonneg=True)
-    Jx, Jz, Jv = np.eye(4)[:2], np.eye(4)[2:3], np.eye(4)[3:4]
-    He = Jx.T @ P @ par["Mx"]
-    X = (He + He.T + par["two_alpha"] * (Jx.T @ P @ Jx) + Wz * par["MzMz"]
-         - par["pen"] * Wz * (Jz.T @ Jz) + par["CyCy"] - g2 * (Jv.T @ Jv))
-    cons = [P >> 1e-6 * np.eye(2), (X + X.T) / 2 << -1e-8 * np.eye(4)]
-    prob = cp.Problem(cp.Minimize(g2), cons)
-    _LINK_PROBLEM["p"] = (prob, P, Wz, g2, par)
-    return _LINK_PROBLEM["p"]
-
-
-def certify_link(theta, lam, tau_M, alpha=0.0):
-    """The smallest link gain γ certified at ``(τ_M, α)`` (condition 1), verified in numpy.
-
-    Returns
-    -------
-    LinkCertificate or None
-        None when the solver finds no certificate or its solution fails the verification.
-    """
-
-
-    Mx, Mz, Cy = link_matrices(theta, lam)
-    prob, P, Wz, g2, par = _link_problem()
-    par["Mx"].value = Mx
-    par["MzMz"].value = tau_M**2 * Mz.T @ Mz
-    par["CyCy"].value = Cy.T @ Cy
-    par["two_alpha"].value = 2 * alpha
-    par["pen"].value = (math.pi**2 / 4) * math.exp(-2 * alpha * tau_M)
-    if not _solved(prob, P):
-        return None
-    # the minimiser sits on the boundary; a 1 % larger γ² leaves a margin to verify
-    gamma2 = float(g2.value) * 1.01 + 1e-12
-    cert = LinkCertificate(theta, lam, tau_M, alpha, math.sqrt(max(gamma2, 0.0)),
-                           np.array(P.value), float(Wz.value))
-    ok, margin = verify_link(cert)
-    cert.margin = margin
-    return cert if ok else None
-
-
-def verify_link(cert):
-    """Re-assemble condition 1 from the certificate's numbers; ``(ok, margin)``."""
-    P = (cert.P + cert.P.T) / 2
-    if not (np.all(np.isfinite(P)) and np.isfinite(cert.Wz) and cert.Wz >= 0
-            and np.isfinite(cert.gamma) and cert.gamma > 0):
-        return False, None
-    pmin = np.linalg.eigvalsh(P)[0]
-    if pmin <= VERIFY_TOLERANCE * np.abs(P).max():
-        return False, None
-    X = _link_lmi(cert.theta, cert.lam, cert.tau_M, cert.alpha, P, cert.Wz, cert.gamma**2)
-    eig = np.linalg.eigvalsh((X + X.T) / 2)
-    margin = -eig[-1] / max(abs(eig[0]), abs(eig[-1]), 1e-300)
-    return bool(margin > VERIFY_TOLERANCE), float(margin)
-
 
 # ------------------------------------------------------------------------------- the modes
-def mode_matrices(mu, theta, lam, cbar):
-    """``(Â, B̂, C_r)`` of the mode ``μ`` (condition 2): ``ẋ = Â x + B̂ ẑ``, ``r = C_r x``.
-
-    ``x = (e, φ, ζ)``: ``ė = A e + B u``, ``φ̇ = A_o φ - B u``, ``ζ̇ = A_o ζ - L_θ ẑ``,
-    ``u = -c̄ μ K (e + φ) - c̄ K ζ``, ``r = -B^T φ``.
-    """
-    Lt = np.array([[2.0 * theta], [theta**2]])
-    Ao = _A - Lt @ _C
-    K = np.array([[lam**2, 2.0 * lam]])
-    F = np.zeros((6, 6), dtype=complex)
-    F[0:2, 0:2] = _A
-    F[2:4, 2:4] = Ao
-    F[4:6, 4:6] = Ao
-    G = np.vstack([_B, -_B, np.zeros((2, 1))]).astype(complex)
-    Cu = -cbar * np.hstack([mu * K, mu * K, K]).astype(complex)
-    Bz = np.zeros((6, 1), dtype=complex)
-    Bz[4:6, 0] = -Lt[:, 0]
-    Cr = np.zeros((1, 6), dtype=complex)
-    Cr[0, 3] = -1.0
-    return F + G @ Cu, Bz, Cr
-
-
 def mode_gains(mus, theta, lam, cbar, alpha=0.0):
     """Estimates of ``sup_ω |T_k(jω - α)|`` per mode, with the mode's transfer ``ẑ -> r``
 
@@ -422,91 +262,6 @@ def residual_bound(E_norm, theta, lam, cbar, X_norm):
     return 4.0 * X_norm * cbar * K * E_norm
 
 
-# ------------------------------------------------------------------------------ a block
-@dataclass
-class BlockData:
-    """What the spectral certificate of one strongly connected block depends on."""
-
-    nodes: np.ndarray
-    H: np.ndarray
-    c: np.ndarray
-    d: np.ndarray
-    links: int
-    #: ``(receiver, sender, w)`` per observer link of the block's followers, block positions
-    #: (0-based), sender -1 for the leader and for followers of earlier blocks (their inputs
-    #: are exogenous to the block); the dense form (:mod:`synth.dense`) needs them one by one.
-    link_list: tuple = ()
-
-    def signature(self):
-        import hashlib
-
-        h = hashlib.sha256()
-        for M in (self.H, self.c, self.d):
-            h.update(np.ascontiguousarray(M, dtype=float).tobytes())
-        h.update(repr((self.H.shape, self.links, self.link_list)).encode())
-        return h.hexdigest()
-
-
-def block_data(network, nodes):
-    """The block's ``H`` (its rows and columns of the network's H) and its link weights.
-
-    ``c_i = Σ_{l ∈ in(i)} |w_l| = 2 H_ii`` (every link of a block follower counts, including
-    links from earlier blocks, whose inputs the cascade treats as exogenous);
-    ``d_j = Σ_{l: s(l) = j} |w_l| = H_jj + Σ_{i in block} a_ij`` (the self link and the links
-    to followers of the same block).
-    """
-    nodes = np.asarray(sorted(int(v) for v in nodes), dtype=int)
-    if len(nodes) > SPECTRAL_LIMIT:
-        raise InputError(f"method 'spectral': a strongly connected block of {len(nodes)} "
-                         f"followers exceeds the limit of {SPECTRAL_LIMIT} (its dense "
-                         f"eigendecomposition would need about "
-                         f"{16 * 3 * len(nodes)**2 / 1e9:.1f} GB)")
-    pos = {int(v): k for k, v in enumerate(nodes)}
-    Hs = np.zeros((len(nodes), len(nodes)))
-    out = np.zeros(len(nodes))
-    degree = np.zeros(len(nodes))
-    links = 0
-    link_list = []
-    pin = network.pinning
-    for j, i, a in network.edges:
-        i0, j0 = i - 1, j - 1
-        if i0 in pos:
-            degree[pos[i0]] += a
-            links += 1
-            link_list.append((pos[i0], pos.get(j0, -1), -float(a)))
-            if j0 in pos:
-                Hs[pos[i0], pos[j0]] -= a
-                out[pos[j0]] += a
-    for v, k in pos.items():
-        Hs[k, k] = degree[k] + pin[v]
-        links += 1 + (pin[v] > 0)
-        link_list.append((k, k, float(Hs[k, k])))
-        if pin[v] > 0:
-            link_list.append((k, -1, -float(pin[v])))
-    return BlockData(nodes, Hs, 2 * np.diag(Hs), np.diag(Hs) + out, links,
-                     tuple(sorted(link_list)))
-
-
-@dataclass
-class BlockCertificate:
-    """The spectral certificate of one block (module docstring), verified or not."""
-
-    certified: bool
-    status: str
-    tau_M: float
-    alpha: float
-    link: LinkCertificate | None = None
-    modes: list = field(default_factory=list, repr=False)
-    kappa: float | None = None
-    residual: float | None = None
-    g2: float | None = None
-    margin: float | None = None
-    checks: dict = field(default_factory=dict)
-    seconds: float = 0.0
-    form: str = "modal"
-    network: tuple | None = field(default=None, repr=False)
-
-
 def _eigenbasis(H):
     """Eigenvalues (complex) and unit-column eigenvectors of H; orthonormal when H is
     symmetric (an undirected graph), through the symmetric solver."""
@@ -608,8 +363,6 @@ def certify_block(block, theta, lam, cbar, tau_M, alpha=0.0, link=None, progress
         with ``auto``; ``link`` is then unused).
     """
     if _form(block, form) == "dense":
-        from .dense import certify_block_dense
-
         return certify_block_dense(block, theta, lam, cbar, tau_M, alpha)
     _gains_check(theta, lam, cbar)
     start = time.perf_counter()
@@ -669,8 +422,6 @@ def verify_block(block, theta, lam, cbar, cert):
         margin) and ``failed`` (the first condition that failed, or None).
     """
     if cert.form == "dense":
-        from .dense import verify_dense
-
         return verify_dense(block, theta, lam, cbar, cert)
     checks = {"failed": None}
     link = cert.link
@@ -736,23 +487,6 @@ def _estimate_ok(block, theta, lam, cbar, tau_M, alpha):
     return bool(worst * link.gamma * n_d * n_c < _ESTIMATE_ROOM), link
 
 
-def _bisect(ok, lo, hi, rel_tol, name, unit, progress):
-    """The largest value found with ``ok`` in ``[lo, hi)``, given ``ok(lo)`` (or ``lo = 0``) and
-    not ``ok(hi)``: halving to a relative width ``rel_tol``; from ``lo = 0`` the bracket
-    shrinks by quarters first (down to 1e-8, where it stops at 0)."""
-    while hi - lo > rel_tol * max(lo, 1e-9):
-        mid = (lo + hi) / 2 if lo > 0 else hi / 4
-        if ok(mid):
-            lo = mid
-        else:
-            hi = mid
-        if progress is not None:
-            progress.update(1, status=f"{name} in [{lo:.4g}, {hi:.4g}] {unit}")
-        if lo == 0 and hi < 1e-8:
-            break
-    return lo
-
-
 def _certify_below(block, theta, lam, cbar, value, other, kind, progress):
     """Certify at ``value`` (τ_M or α) with the modal form, backing off by 2 % up to 10 times,
     then by halves up to 4 times, when the LMIs fail (the search chose ``value`` from grid
@@ -776,8 +510,6 @@ def block_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=5e-3, progress=Non
     Returns ``(tau, BlockCertificate)`` or ``(None, None)``.
     """
     if _form(block, form) == "dense":
-        from .dense import dense_max_tau
-
         return dense_max_tau(block, theta, lam, cbar, alpha, progress=progress)
     lo, hi = 0.0, 1e-3 / max(theta, 1e-12)
     while _estimate_ok(block, theta, lam, cbar, hi, alpha)[0]:
@@ -803,8 +535,6 @@ def block_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, p
     """The largest certified decay rate of a block at ``τ_M``; ``(None, None)`` if not even
     α = 0 is certified."""
     if _form(block, form) == "dense":
-        from .dense import dense_decay_rate
-
         return dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress)
     if not _estimate_ok(block, theta, lam, cbar, tau_M, 0.0)[0]:
         return None, None
@@ -820,77 +550,6 @@ def block_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, p
         cert = certify_block(block, theta, lam, cbar, tau_M, 0.0, form="modal")
         return (0.0, cert) if cert.certified else (None, None)
     return _certify_below(block, theta, lam, cbar, lo, tau_M, "alpha", progress)
-
-
-# ------------------------------------------------------- the synchronous periodic limit, reduced
-def _synchronous_flows(block, theta, lam, cbar):
-    """The flow matrices of the synchronous reduction of :func:`periodic_limit`: the 3-state
-    link observer ``(ε, z)`` and one 5-state mode ``(e, η, ẑ)`` per distinct eigenvalue of the
-    block's H; the last state of each is the one reset at the sampling instants."""
-    Lt = np.array([[2.0 * theta], [theta**2]])
-    Ao = _A - Lt @ _C
-    K = np.array([[lam**2, 2.0 * lam]])
-    mu = np.linalg.eigvals(block.H)
-    flows = []
-    link = np.zeros((3, 3))
-    link[:2, :2] = Ao
-    link[:2, 2] = -Lt[:, 0]
-    link[2, :2] = -_B[:, 0]
-    flows.append(link.astype(complex))
-    for m in np.unique(np.round(mu, 12)):
-        M = np.zeros((5, 5), dtype=complex)
-        Cu = -cbar * np.hstack([m * K, K])
-        M[0:2, 0:4] += _B @ Cu
-        M[0:2, 0:2] += _A
-        M[2:4, 2:4] += Ao
-        M[2:4, 0:4] += -m * _B @ Cu
-        M[2:4, 4] = -Lt[:, 0]
-        M[4, 2:4] = -_B[:, 0]
-        flows.append(M)
-    return flows
-
-
-def continuous_abscissa(block, theta, lam, cbar):
-    """The spectral abscissa (largest real part of an eigenvalue) of the block's loop under
-    continuous measurement (``τ_M -> 0``: ``ẑ ≡ 0``), from the modes of :func:`periodic_limit`
-    with their reset state removed.  Negative exactly when continuous-time consensus holds;
-    :func:`synth.netcert.tune` uses it to move towards stabilising gains."""
-    return float(max(np.linalg.eigvals(M[:-1, :-1]).real.max()
-                     for M in _synchronous_flows(block, theta, lam, cbar)))
-
-
-def periodic_limit(block, theta, lam, cbar, hmax=2.0, steps=400):
-    """First period ``h`` (on a grid of ``steps`` values up to ``hmax``) at which synchronous
-    periodic sampling of every link is no longer stable; ``inf`` if none.
-
-    Under synchronous sampling the aggregates ``(e, η = (W ⊗ I) ε, ẑ = W z)`` form a closed
-    subsystem (``W ż = -(I ⊗ B^T) η``, ``W ε̇ = (I ⊗ A_o) η - (I ⊗ L_θ) ẑ - (H ⊗ B) u``, and
-    ``u`` depends on ``e`` and ``η`` only), whose matrices are ``I ⊗ X + H ⊗ Y``: per eigenvalue
-    μ of H it is the 5-state mode ``ė = A e + B u``, ``η̇ = A_o η - L_θ ẑ - μ B u``,
-    ``ż = -B^T η``, ``u = -c̄ μ K e - c̄ K η``.  The rest (the kernel of W) is a cascade of
-    copies of one link's observer ``ε̇ = A_o ε - L_θ z``, ``ż = -B^T ε``.  The monodromy's
-    spectrum is the union of the modes' and the link's (similarity does not change eigenvalues),
-    so this is the exact periodic limit at grid resolution — for N = 1000 as for N = 10 — and
-    the tests tie it to the monodromy of the whole loop.  This is a reference for the
-    certificates (no aperiodic or asynchronous sampling can be certified beyond it), not one.
-    """
-    return first_unstable_period(block, theta, lam, cbar, np.linspace(hmax / steps, hmax, steps))
-
-
-def first_unstable_period(block, theta, lam, cbar, periods):
-    """The first of ``periods`` (in the order given) at which synchronous periodic sampling of
-    the block's links is unstable (the monodromy of :func:`periodic_limit`'s reduction has an
-    eigenvalue of modulus >= 1); ``inf`` if none.  Each answer is exact for its period, so an
-    unstable period in ``(τ_m, τ_M]`` proves that no certificate can hold at ``τ_M``."""
-    from scipy.linalg import expm
-
-    flows = _synchronous_flows(block, theta, lam, cbar)
-    for h in periods:
-        for M in flows:
-            n = M.shape[0] - 1  # the last state is the reset one
-            if np.max(np.abs(np.linalg.eigvals(expm(M * h)[:n, :n]))) >= 1:
-                return float(h)
-    return math.inf
 
 
 # ------------------------------------------------------------------------- ultimate bound

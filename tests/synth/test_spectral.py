@@ -461,7 +461,7 @@ def test_certify_network_reports_the_spectral_ultimate_bound():
 
 def test_solutions_do_not_depend_on_the_call_history():
     """The cached problems are solved along one path whatever came before (see
-    synth.spectral._solve_fresh): the same network LMI gives the same bits when solved first
+    synth.splitloop._solve_fresh): the same network LMI gives the same bits when solved first
     in a process or after another one — what makes ``tune`` independent of ``jobs``."""
     import subprocess
     import sys

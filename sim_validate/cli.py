@@ -217,6 +217,13 @@ def _cmd_run(args, out):
                                         "message": a40.get("message")}
             summary["collision"] = collision
         timing["bound_2_23"] = time.perf_counter() - start
+        if collision is not None:
+            from .tube_check import collision_tube
+
+            progress.status("collision tube certificate")
+            start = time.perf_counter()
+            summary["collision_tube"] = collision_tube(sc).as_dict()
+            timing["collision_tube"] = time.perf_counter() - start
         progress.update(1)
         if args.no_plots:
             plots = None
@@ -626,6 +633,15 @@ def _collision_lines(s):
                  f"distance {s['min_distance']:.6g} m ({pair_name(*s['min_distance_pair'])}) at "
                  f"t = {s['min_distance_time']:.6g} s, {verdict}"
                  + (" — COLLISION (within 2r)" if c["collided"] else "")]
+    tube = s.get("collision_tube")
+    if tube is not None:
+        if tube["certified"]:
+            lines.append(f"  certified tube (all t >= 0, without Theorem 42): every pair at least "
+                         f"{tube['min_distance_bound']:.6g} m apart > {_fmt(tube['threshold'])} m"
+                         f": collision-free")
+        else:
+            lines.append(f"  certified tube (all t >= 0, without Theorem 42): not certified "
+                         f"({tube['status']})")
     lines.append(f"  {c['theorem_42_line']}")
     a40 = s.get("assumption_40") or {}
     if a40.get("holds") is False:

@@ -38,3 +38,9 @@ def test_notebook_executes(path, tmp_path):
         assert "kappa = 1: True" in outputs
         assert "the dense certificate proves dV/dt < 0 between resets: True" in outputs
         assert "the phase terms are needed at this tau_M: True" in outputs
+    if path.name.startswith("05-"):
+        assert "the reduction holds: True" in outputs
+        assert "Theorem 42's conclusion is refuted by the registry: True" in outputs
+        assert "the simulation stays inside the certified tube: True" in outputs
+        assert "radius proportional to the initial deviation: True" in outputs
+        assert "no colliding scenario is certified: True" in outputs

@@ -57,7 +57,7 @@ import numpy as np
 
 from synth.examples import resolve_graphs
 from synth.exceptions import InputError
-from synth.graph import parse_text
+from synth.graph import read_data_file
 
 from .collision import CollisionSettings, assumption_40_of
 from .exceptions import ScenarioError
@@ -203,13 +203,7 @@ def load_scenario(path, seed=None):
     ``seed`` overrides the sampling seed and, for random initial states, their seed.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ScenarioError(f"{path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc}") from None
-    data = parse_text(text, path)
+    data = read_data_file(path, what="scenario file", error=ScenarioError)
     return parse_scenario(data, source=str(path), base=path.parent, name=path.stem, seed=seed)
 
 

@@ -4,10 +4,12 @@
 :class:`~sim_validate.scenario.Scenario` — the graph and gains, the sampling bounds, the leader's
 input bound δ_0, the initial formation errors ``(r_i - r_0 - f_i, v_i - v_0)`` and observer
 errors ``(r_j - r̂_l, v_j - v̂_l)`` (links in :class:`~sim_validate.model.LoopModel`'s order,
-which is :func:`synth.sampled.consensus_loop`'s), the constant formation offsets and the
-collision radii — and returns a :class:`synth.tube.TubeCertificate`, or None when the scenario
-has no collision section.  Scenarios the theorem does not cover (switching topologies,
-time-varying formations) get a "not certified" certificate that says why.
+which is :func:`synth.sampled.consensus_loop`'s), the formation offsets and the
+collision radii — and returns a :class:`synth.tube.TubeCertificate`, or None when the
+scenario has no collision section.  The rotating formation of §3.2.3.2 is a rigid rotation
+about the leader, so its slot distances are those at t = 0; scenarios the theorem does not
+cover (switching topologies, user-defined time-varying offsets) get a "not certified"
+certificate that says why.
 """
 
 import numpy as np
@@ -28,10 +30,10 @@ def collision_tube(scenario, method="wirtinger"):
     if len(scenario.networks) != 1:
         return TubeCertificate(False, "switching topologies are not covered by the tube "
                                "certificate", threshold, method=method)
-    if scenario.formation.kind not in ("none", "constant"):
-        return TubeCertificate(False, f"a {scenario.formation.kind} (time-varying) formation "
-                               "is not covered by the tube certificate (it needs a bound on "
-                               "the offsets' accelerations)", threshold, method=method)
+    if scenario.formation.kind not in ("none", "constant", "circular"):
+        return TubeCertificate(False, f"a {scenario.formation.kind} formation is not covered by "
+                               "the tube certificate (its slot distances may change with time)",
+                               threshold, method=method)
     net = scenario.networks[0]
     N, m = scenario.r_init.shape
     f_r, f_v = scenario.formation.offsets(0.0, N, m)

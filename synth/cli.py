@@ -126,6 +126,10 @@ def get_parser():
                       help="also certify an ultimate bound on sum ||e_i|| for ||u0|| <= X")
     cert.add_argument("--no-decompose", action="store_true",
                       help="certify the whole loop instead of its strongly connected blocks")
+    cert.add_argument("--formation", metavar="FILE", default=None,
+                      help="certify the formation error of (3.5)-(3.7) for the formation of a "
+                      "scenario file (its 'formation' section) or of a file holding only that "
+                      "mapping (the same loop, Appendix C: the same certificate)")
     cert.add_argument("--json", action="store_true")
     add_quiet(cert)
     cert.set_defaults(handler=_cmd_certify)
@@ -276,6 +280,10 @@ def _format_certificate(c, sampling):
         lines.append(f"  certified decay rate: {c.decay_rate:.4g} 1/s")
     if c.tau_M_max is not None:
         lines.append(f"  largest certified tau_M: {c.tau_M_max:.4g} s")
+    if c.formation is not None:
+        lines.append(f"  formation ({c.formation}): every figure above holds for the formation "
+                     "error e_i = x_i - x_0 - f_i (Appendix C: (3.5)-(3.7) is the consensus "
+                     "loop in x - f, E-C.2)")
     if c.delta0 is not None:
         ub = "none certified" if c.ultimate_bound is None else f"{c.ultimate_bound:.4g}"
         lines.append(f"  ultimate bound on sum_i ||e_i|| for ||u0|| <= {c.delta0:g}: {ub}")
@@ -290,11 +298,17 @@ def _cmd_certify(args, out):
     sampling = _sampling(args, graphs)
     if args.delta0 is not None and args.delta0 < 0:
         raise InputError(f"delta0 must be >= 0, got {args.delta0!r}")
+    formation = None
+    if args.formation is not None:
+        from .formation import read_formation_file
+
+        formation = read_formation_file(args.formation, network.N)
     with progress_for(args, "synth certify", unit="LMI") as progress:
         cert = certify_network(network, args.theta, args.lam, args.cbar, sampling.tau_M,
                                sampling.tau_m, args.method, decay=args.decay,
                                max_tau=args.max_tau_M, delta0=args.delta0,
-                               decompose=not args.no_decompose, progress=progress)
+                               decompose=not args.no_decompose, progress=progress,
+                               formation=formation)
     if progress.enabled:
         print(f"synth certify: {cert.solve_seconds:.2f} s", file=sys.stderr)
     if args.json:

@@ -559,16 +559,27 @@ def load_graph_file(path):
         If its content is not a valid graph.
     """
     path = Path(path)
+    data = read_data_file(path, what="graph file")
+    return parse_graph_dict(data, source=str(path), name=path.stem)
+
+
+def read_data_file(path, what="file", error=InputError):
+    """The parsed content (JSON or YAML, :func:`parse_text`) of the file ``path``.
+
+    Raises ``error`` (an :class:`InputError` subclass) with one line naming the file when it is
+    missing, a directory, unreadable or not UTF-8; parse errors are :class:`InputError` with
+    the line and column.
+    """
+    path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
-        raise InputError(f"{path}: no such file") from None
+        raise error(f"{path}: no such file") from None
     except IsADirectoryError:
-        raise InputError(f"{path}: is a directory, not a graph file") from None
+        raise error(f"{path}: is a directory, not a {what}") from None
     except (OSError, UnicodeDecodeError) as exc:
-        raise InputError(f"{path}: cannot read: {exc}") from None
-    data = parse_text(text, path)
-    return parse_graph_dict(data, source=str(path), name=path.stem)
+        raise error(f"{path}: cannot read: {exc}") from None
+    return parse_text(text, path)
 
 
 def parse_text(text, path):

@@ -133,6 +133,7 @@ class NetworkCertificate:
     delta0: float | None = None
     status: str = ""
     cascade_depth: int = 1
+    formation: str | None = None
 
     def as_dict(self):
         d = {"certified": self.certified, "method": self.method, "gains": dict(self.gains),
@@ -147,6 +148,8 @@ class NetworkCertificate:
         if self.delta0 is not None:
             d["ultimate_bound"] = self.ultimate_bound
             d["delta0"] = self.delta0
+        if self.formation is not None:
+            d["formation"] = self.formation
         return d
 
 
@@ -318,7 +321,7 @@ def _method_label(method, blocks):
 
 def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirtinger",
                     decay=False, max_tau=False, delta0=None, structure="agent",
-                    decompose=True, progress=None):
+                    decompose=True, progress=None, formation=None):
     """Certify the consensus loop of ``network`` with gains (θ, λ, c̄) for intervals <= τ_M.
 
     Parameters
@@ -340,6 +343,9 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
         :func:`synth.spectral.ultimate_bound` on the whole network).
     structure : {"agent", "full"}
         Structure of the Lyapunov matrix (see :func:`synth.sampled.consensus_loop`).
+    formation : synth.formation.FormationSpec, optional
+        The certificate is then reported as that of the formation error of (3.5)–(3.7): the
+        same loop (:mod:`synth.formation`), so the same numbers.
     decompose : bool
         Split along strongly connected components when the loop is block-triangular.
     progress : synth.progress.Progress, optional
@@ -405,6 +411,8 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
         for r, u in zip(results, index):
             r["tau_M_max"] = taus[u]
         out.tau_M_max = min(taus) if taus else None
+    if formation is not None:  # the same loop (synth.formation): the same certificate
+        out.formation = formation.description
     if delta0 is not None:
         out.delta0 = float(delta0)
         if certified:

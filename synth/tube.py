@@ -1,13 +1,15 @@
 r"""Collision avoidance without Theorem 42: a certified tube around every formation slot.
 
 Theorem 42 (collision-free formation tracking under the repulsion (3.15)) is not established
-(erratum E-D.11).  This module certifies what can be certified soundly, for a constant
-formation (offsets ``f_i``, ``ḟ_i = 0``) tracked by the linear law (3.7) without repulsion.
+(erratum E-D.11).  This module certifies what can be certified soundly, for a formation whose
+slots keep their mutual distances (constant offsets, or the rigid rotation of §3.2.3.2)
+tracked by the linear law (3.7) without repulsion.
 
-The reduction (Appendix C, E-C.2): the formation errors ``e_i = x_i - x_0 - [f_i; 0]`` and the
-observers' errors obey exactly the consensus loop (2.17)–(2.19) of the same graph and gains,
-per coordinate of the plane (:func:`synth.sampled.consensus_loop`, ``ξ = [e; x̃]``), driven by
-the leader's input ``u_0``.
+The reduction (Appendix C, E-C.2; :mod:`synth.formation`): the formation errors
+``e_i = x_i - x_0 - f_i`` and the observers' errors obey exactly the consensus loop
+(2.17)–(2.19) of the same graph and gains, per coordinate of the plane
+(:func:`synth.sampled.consensus_loop`, ``ξ = [e; x̃]``), driven by the leader's input ``u_0``
+only.
 
 Theorem (tube)
 --------------
@@ -25,6 +27,8 @@ position entry of ``e_i``).  Hence every pair of agents (the leader at its own p
 offset 0) keeps the distance
 
 .. math:: d_{ij}(t) >= ||f_i - f_j|| - ρ_i - ρ_j \quad (t >= 0)
+
+(the slot distance ``||f_i - f_j||`` being the same at every instant)
 
 **in the loop without repulsion**.  Where that bound exceeds the detection radius ``R`` for every
 pair, no follower ever senses another within ``R``: the repulsion of (3.15) is zero along the
@@ -152,7 +156,9 @@ def tube_certificate(network, theta, lam, cbar, tau_M, tau_m, e0, xt0, offsets, 
         Initial observer errors ``(r_j - r̂_l, v_j - v̂_l)`` per link, in the order of
         :func:`synth.sampled.consensus_loop` (sorted ``(receiver, sender)``).
     offsets : array, shape (N, m)
-        The constant formation offsets ``f_i``.
+        The formation offsets ``f_{i,r}`` at t = 0; their mutual distances (and their distances
+        to the leader, ``||f_{i,r}||``) must not change with time (constant offsets, or a rigid
+        rotation about the leader), which the caller guarantees.
     R, r : float
         Detection radius and safety radius (``R > 2r > 0``).
     repulsion : bool

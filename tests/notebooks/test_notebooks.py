@@ -27,20 +27,20 @@ def test_notebook_executes(path, tmp_path):
         assert outputs.count("certified at tau_M = 0.1 s: True") == 2
         assert any(line.startswith("simulated decay rate") and line.endswith("True")
                    for line in outputs.splitlines())  # simulated decay >= certified
-    if path.name.startswith("03-"):
-        assert "the rewrite reproduces the loop: True" in outputs
-        assert "the modal reduction is exact: True" in outputs
-        assert "the certificate proves dV/dt < 0 between resets: True" in outputs
-        assert "tampered certificates rejected: True" in outputs
-        assert "per-follower Lyapunov structure infeasible in continuous time: True" in outputs
-        assert "certified below the periodic limit: True" in outputs
-        assert "every mode is Hurwitz exactly when the continuous-time loop is: True" in outputs
-        assert "kappa = 1: True" in outputs
-        assert "the dense certificate proves dV/dt < 0 between resets: True" in outputs
-        assert "the phase terms are needed at this tau_M: True" in outputs
-    if path.name.startswith("05-"):
-        assert "the reduction holds: True" in outputs
-        assert "Theorem 42's conclusion is refuted by the registry: True" in outputs
-        assert "the simulation stays inside the certified tube: True" in outputs
-        assert "radius proportional to the initial deviation: True" in outputs
-        assert "no colliding scenario is certified: True" in outputs
+    for line in CONCLUSIONS.get(path.name[:3], ()):
+        assert f"{line}: True" in outputs, line
+
+
+#: The conclusions each notebook prints as ``<conclusion>: True`` (by the number of its name).
+CONCLUSIONS = {
+    "03-": ("the rewrite reproduces the loop", "the modal reduction is exact",
+            "the certificate proves dV/dt < 0 between resets", "tampered certificates rejected",
+            "per-follower Lyapunov structure infeasible in continuous time",
+            "certified below the periodic limit",
+            "every mode is Hurwitz exactly when the continuous-time loop is", "kappa = 1",
+            "the dense certificate proves dV/dt < 0 between resets",
+            "the phase terms are needed at this tau_M"),
+    "05-": ("the reduction holds", "Theorem 42's conclusion is refuted by the registry",
+            "the simulation stays inside the certified tube",
+            "radius proportional to the initial deviation", "no colliding scenario is certified"),
+}

@@ -18,14 +18,20 @@ from synth.tube import tube_certificate
 SCENARIOS = Path(__file__).resolve().parents[2] / "sim_validate" / "data" / "scenarios"
 
 
-def near_slots(deviation, repulsion=True, duration=20.0):
-    """The §3.3.3 square (graph, gains, sampling, radii of Fig. 3.20), started within
-    ``deviation`` (m, per coordinate) of its slots, with observers at the true states."""
-    data = yaml.safe_load((SCENARIOS / "thesis-fig-3.20-square-static.yaml").read_text())
-    slots = np.array(data["formation"]["offsets"], float)
+def near_slots(deviation, repulsion=True, duration=20.0,
+               name="thesis-fig-3.20-square-static"):
+    """A §3.3.3 scenario (graph, gains, sampling, radii; the square of Fig. 3.20 by default),
+    started within ``deviation`` (m, per coordinate) of its slots at t = 0, with observers at
+    the true states."""
+    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    N = len(data["initial"]["r"])
+    sc0 = parse_scenario(data, base=SCENARIOS)
+    slots, slot_v = sc0.formation.offsets(0.0, N, sc0.r_init.shape[1])
+    slots = slots + sc0.leader_r0
     rng = np.random.default_rng(0)
     data["initial"] = {"r": (slots + deviation * rng.uniform(-1, 1, slots.shape)).tolist(),
-                       "v": (0.1 * deviation * rng.uniform(-1, 1, slots.shape)).tolist()}
+                       "v": (sc0.leader_v0 + slot_v
+                             + 0.1 * deviation * rng.uniform(-1, 1, slots.shape)).tolist()}
     data["collision"]["repulsion"] = repulsion
     data["duration"] = duration
     sc = parse_scenario(data, base=SCENARIOS)
@@ -36,13 +42,17 @@ def near_slots(deviation, repulsion=True, duration=20.0):
                                vhat_init=v_all[model.senders].copy())
 
 
+@pytest.mark.parametrize("name", ["thesis-fig-3.20-square-static",
+                                  "thesis-fig-3.26-circle-static"])
 @pytest.mark.parametrize("repulsion", [True, False])
-def test_certified_tube_holds_along_the_simulated_run(repulsion):
-    """Started within 0.5 m of its slots, the square is certified collision-free; the exact
-    simulation (repulsion on or off) keeps every follower inside its certified radius of its
-    slot and every pair at least the certified distance apart (to 1e-9 m: both are computed
-    in double precision on numbers of size 10)."""
-    sc = near_slots(0.5, repulsion)
+def test_certified_tube_holds_along_the_simulated_run(repulsion, name):
+    """Started within 0.5 m of its slots, the square (constant offsets) and the rotating
+    circle (offsets with ḟ_v ≠ 0: the reduction holds because (3.6)–(3.7) feed ḟ_v forward)
+    are certified collision-free; the exact simulation (repulsion on or off) keeps every
+    follower inside its certified radius of its moving slot and every pair at least the
+    certified distance apart (to 1e-9 m: both are computed in double precision on numbers of
+    size 10)."""
+    sc = near_slots(0.5, repulsion, name=name)
     tube = collision_tube(sc)
     assert tube.certified, tube.status
     assert tube.min_distance_bound > sc.collision.R

@@ -48,8 +48,8 @@ It contains the earlier dense form with per-receiver scalings σ_i and one share
 certificate (``ρ_l = σ_{i(l)}|w_l|``, ``b_l = 0``: its Cauchy–Schwarz step is the Schur
 complement of the ``-diag(ρ)`` block) and is never worse than it.  Measured on the
 cyclic blocks of the 10-follower random digraphs of ``benchmarks/bench_certify_scaling.py``
-with (8, 0.8, 1): seed 0 (5 followers, 19 links) τ_M 0.0354 s → 0.040 s, seed 3 (8 followers,
-27 links) 0.0473 s → 0.050 s, against synchronous periodic limits of 0.074 s and 0.0896 s;
+with (8, 0.8, 1): seed 0 (5 followers, 19 links) τ_M 0.0354 s → 0.0404 s, seed 3 (8 followers,
+27 links) 0.0473 s → 0.0520 s, against synchronous periodic limits of 0.074 s and 0.0896 s;
 without the phase terms (``b_l = 0``) the first stays below 0.040 s.  The price: one LMI of
 ``6n + L`` rows (1 s for the 5-follower block, 6 s for the 8-follower one) per τ_M and α,
 instead of a 7n-row one per step of a gain bisection.

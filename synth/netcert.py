@@ -11,7 +11,7 @@ chooses by size (:func:`_blocks`) and the report names the method of every block
 monolithic LMI with a full Lyapunov matrix is tight on small blocks (it certifies τ_M =
 0.041 s on the cyclic 5-follower block of a 10-follower random digraph whose periodic limit is
 0.074 s), but one solve of it costs 6-17 s there and it cannot reach fleets; the spectral
-certificate's dense form (:mod:`synth.dense`) reaches 0.040 s on that block with one solve of
+certificate's dense form (:mod:`synth.dense`) reaches 0.0404 s on that block with one solve of
 about 1 s per step.  The whole
 loop is certified when every block is; its certified decay rate is the smallest block rate
 (any smaller rate holds for the cascade) and its largest certified ``τ_M`` the smallest block

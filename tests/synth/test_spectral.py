@@ -239,7 +239,9 @@ def test_certificate_for_other_gains_is_rejected(certified_ring):
 def dense_ring():
     net = ring(6, pinned=(0, 3), chord=(1, 4))
     block = block_data(net, range(net.N))
-    cert = certify_block(block, 8.0, 0.8, 1.0, 0.09, form="dense")
+    # 0.094 s lies between the dense form's limits without (0.0921 s) and with (0.0957 s) the
+    # phase terms, so that every certificate there needs them (notebook 03, section 7)
+    cert = certify_block(block, 8.0, 0.8, 1.0, 0.094, form="dense")
     assert cert.certified and cert.form == "dense", cert.status
     return block, cert
 
@@ -247,11 +249,11 @@ def dense_ring():
 def test_dense_form_is_tighter_than_the_modal_one(dense_ring):
     """On this non-normal 6-follower block the modal tie loses the eigenvector conditioning
     (it reaches 0.043 s): the modal form cannot certify τ_M = 0.06 s, the dense form certifies
-    0.09 s (it reaches 0.0957 s; the synchronous periodic limit 0.189 s is checked against it
+    0.094 s (it reaches 0.0957 s; the synchronous periodic limit 0.189 s is checked against it
     below)."""
     block, cert = dense_ring
     assert not certify_block(block, 8.0, 0.8, 1.0, 0.06, form="modal").certified
-    assert periodic_limit(block, 8.0, 0.8, 1.0, 1.0, 1000) > 0.09
+    assert periodic_limit(block, 8.0, 0.8, 1.0, 1.0, 1000) > 0.094
     assert verify_block(block, 8.0, 0.8, 1.0, cert)[0]
 
 
@@ -272,7 +274,7 @@ def test_tampered_dense_certificates_are_rejected(dense_ring, tamper):
         rho = d.rho.copy()
         rho[0] *= 0.1
         cert = dataclasses.replace(cert, network=dataclasses.replace(d, rho=rho))
-    elif tamper == "no-phase":  # at 0.09 s the certificate needs its phase terms
+    elif tamper == "no-phase":  # at 0.094 s every certificate needs its phase terms
         cert = dataclasses.replace(cert, network=dataclasses.replace(d, b=0 * d.b))
     elif tamper == "phase":
         cert = dataclasses.replace(cert, network=dataclasses.replace(d, b=10 * d.b))
@@ -291,7 +293,7 @@ def test_tampered_dense_certificates_are_rejected(dense_ring, tamper):
                                       link_P=d.link_P[order], link_W=d.link_W[order])
         cert = dataclasses.replace(cert, network=swapped)
     elif tamper == "tau":
-        cert = dataclasses.replace(cert, tau_M=0.099)
+        cert = dataclasses.replace(cert, tau_M=1.1 * 0.094)
     elif tamper == "gains":
         gains = (8.0, 0.8, 1.5)
     else:

@@ -827,12 +827,37 @@ def decay_rate(system, tau_M, tau_m=0.0, method="wirtinger", rel_tol=2e-2, segme
     return lo, lo_cert
 
 
+#: Fractions of the certified decay rate at which :func:`input_certificates` seeks the
+#: input-to-state certificates (a coarse grid: μ/α is flat near its minimum).
+INPUT_RATE_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
+
+
+def input_certificates(system, tau_M, tau_m=0.0, method="wirtinger", alphas=None):
+    """Certificates of ``V̇ + 2αV <= μ ||w||²`` (``with_input=True``) on a grid of rates α.
+
+    Returns ``(rate, decay_certificate, pairs)``: the certified decay rate (bisection to 10 %)
+    with its certificate, and ``(α, certificate)`` for every α of ``alphas`` (default:
+    :data:`INPUT_RATE_FRACTIONS` of that rate) certified with a finite μ — none when no
+    positive rate is certified.
+    """
+    rate, cert = decay_rate(system, tau_M, tau_m, method, rel_tol=0.1)
+    if not rate:
+        return rate, cert, []
+    pairs = []
+    for a in (alphas if alphas is not None else rate * np.array(INPUT_RATE_FRACTIONS)):
+        c = certify(system, tau_M, tau_m, method, float(a), with_input=True)
+        if c.certified and c.mu is not None:
+            pairs.append((float(a), c))
+    return rate, cert, pairs
+
+
 def ultimate_bound(system, tau_M, delta0, tau_m=0.0, method="wirtinger", alphas=None):
     """A certified bound on ``limsup Σ_i ||ξ_{g_i}(t)||`` for ``||w(t)|| <= δ0``.
 
     With ``V̇ + 2αV <= μ ||w||²`` and the normalisation ``P ⪰ S^T S`` (S stacks the output
     groups), ``V(t) <= e^{-2αt} V(0) + μ δ0²/(2α)`` so ultimately ``||S ξ||² <= μ δ0²/(2α)`` and
-    ``Σ_i ||ξ_{g_i}|| <= sqrt(#groups) sqrt(μ/(2α)) δ0``.  α is searched on a log grid.
+    ``Σ_i ||ξ_{g_i}|| <= sqrt(#groups) sqrt(μ/(2α)) δ0``.  α is searched on a grid
+    (:func:`input_certificates`).
 
     Returns
     -------
@@ -842,21 +867,18 @@ def ultimate_bound(system, tau_M, delta0, tau_m=0.0, method="wirtinger", alphas=
     if not (np.isfinite(delta0) and delta0 >= 0):
         raise InputError(f"delta0 must be finite and >= 0, got {delta0!r}")
     groups = system.output_groups or [np.arange(system.n)]
-    rate, cert = decay_rate(system, tau_M, tau_m, method, rel_tol=0.1)
+    rate, cert, pairs = input_certificates(system, tau_M, tau_m, method, alphas)
     if not rate:
         return None, cert
     best = (None, None)
-    for a in (alphas if alphas is not None else rate * np.array([0.1, 0.3, 0.5, 0.7, 0.9])):
-        c = certify(system, tau_M, tau_m, method, float(a), with_input=True)
-        if not c.certified or c.mu is None:
-            continue
+    S = np.zeros((sum(len(g) for g in groups), system.n))
+    row = 0
+    for g in groups:
+        for idx in g:
+            S[row, idx] = 1.0
+            row += 1
+    for a, c in pairs:
         P = c.values["P"]
-        S = np.zeros((sum(len(g) for g in groups), system.n))
-        row = 0
-        for g in groups:
-            for idx in g:
-                S[row, idx] = 1.0
-                row += 1
         # ||S ξ||² <= λ_max(S P^{-1} S^T) ξ^T P ξ
         kappa = float(np.linalg.eigvalsh(S @ np.linalg.solve(P, S.T))[-1])
         bound = math.sqrt(len(groups)) * math.sqrt(kappa * max(c.mu, 0.0) / (2 * a)) * delta0

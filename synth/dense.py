@@ -68,6 +68,7 @@ from .splitloop import (
     _bisect,
     _gains_check,
     _link_lmi,
+    _link_lmi_expr,
     first_unstable_period,
     link_matrices,
     mode_matrices,
@@ -241,17 +242,12 @@ def solve_dense(block, theta, lam, cbar, tau_M, alpha=0.0, phase=True):
         cons.append(g[exogenous] == 0)
         if phase:
             cons.append(b[exogenous] == 0)
-    Mx, Mz, _ = link_matrices(theta, lam)
-    Jx, Jz, Jv = np.eye(4)[:2], np.eye(4)[2:3], np.eye(4)[3:4]
+    Mx = link_matrices(theta, lam)[0]
     pen = (math.pi**2 / 4) * math.exp(-2 * alpha * tau_M)
     Ps, Ws = [], []
     for k in range(L):
         Pl, Wl = cp.Variable((2, 2), symmetric=True), cp.Variable(nonneg=True)
-        He = Jx.T @ Pl @ Mx
-        X = (He + He.T + 2 * alpha * (Jx.T @ Pl @ Jx) + tau_M**2 * Wl * (Mz.T @ Mz)
-             - pen * Wl * (Jz.T @ Jz) + rho[k] * (Jz.T @ Jz) - g[k] * (Jv.T @ Jv)
-             - b[k] * (Jv.T @ Jz + Jz.T @ Jv))
-        X = (X + X.T) / 2
+        X = _link_lmi_expr(Pl, Wl, Mx, tau_M**2, pen, 2 * alpha, rho[k], g[k], b[k])
         if senders[k] < 0:
             X = X[:3, :3]
         cons.append(X << -LINK_MARGIN * np.eye(X.shape[0]))

@@ -522,22 +522,21 @@ def screen(network, theta, lam, cbar, tau_M, tau_m=0.0):
     """Cheap necessary conditions for a certificate at ``τ_M``, exact where they fail.
 
     Returns ``(abscissa, limit)``: the largest real part of an eigenvalue of the loop under
-    continuous measurement (:func:`synth.spectral.continuous_abscissa`, over the strongly
+    continuous measurement (:func:`synth.splitloop.continuous_abscissa`, over the strongly
     connected blocks of the follower graph, whose synchronous loops form a cascade) and the first
     period of :data:`SCREEN_PERIODS` ``· τ_M`` at which synchronous periodic sampling is
-    unstable (:func:`synth.spectral.first_unstable_period`; ``inf`` if none).  Synchronous
+    unstable (:func:`synth.splitloop.first_unstable_period`; ``inf`` if none).  Synchronous
     periodic sampling with a period in ``(τ_m, τ_M]`` is one admissible sampling, so
     ``tau_m < limit <= tau_M`` proves that no method can certify the gains at ``τ_M``, and a
     continuous-time loop that is not Hurwitz (``abscissa >= 0``) cannot be certified at any.
     """
-    from .spectral import block_data, continuous_abscissa, first_unstable_period
+    from .splitloop import block_data, synchronous_screen
 
     periods = [f * tau_M for f in SCREEN_PERIODS]
     abscissa, limit = -math.inf, math.inf
     for nodes in scc_order(network):
-        blk = block_data(network, nodes)
-        abscissa = max(abscissa, continuous_abscissa(blk, theta, lam, cbar))
-        limit = min(limit, first_unstable_period(blk, theta, lam, cbar, periods))
+        a, h = synchronous_screen(block_data(network, nodes), theta, lam, cbar, periods)
+        abscissa, limit = max(abscissa, a), min(limit, h)
     return abscissa, limit
 
 

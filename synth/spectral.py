@@ -226,8 +226,6 @@ class ModeCertificate:
 
 def certify_mode(mu, theta, lam, cbar, alpha, g2):
     """Solve condition 2 for one mode; the Hermitian ``X`` or None."""
-
-
     prob, X, A0, Bh, Q, two_alpha = _mode_problem()
     Ahat, Bhat, Cr = mode_matrices(mu, theta, lam, cbar)
     Qv = np.zeros((7, 7), dtype=complex)

@@ -29,29 +29,22 @@ from .exceptions import InputError
 
 __all__ = ["LinkCertificate", "BlockData", "BlockCertificate", "link_matrices", "certify_link",
            "verify_link", "mode_matrices", "block_data", "periodic_limit",
-           "first_unstable_period", "continuous_abscissa", "VERIFY_TOLERANCE", "MODE_MARGIN",
+           "first_unstable_period", "continuous_abscissa", "synchronous_screen",
+           "VERIFY_TOLERANCE", "MODE_MARGIN",
            "SPECTRAL_LIMIT"]
 
 
 #: Relative margin the verification demands of every LMI (as in :mod:`synth.certify`).
 VERIFY_TOLERANCE = 1e-9
-
-
 #: Strictness imposed in the solver on each mode LMI (relative to the supply's unit weight).
 MODE_MARGIN = 1e-7
-
-
 #: Followers in one strongly connected block above which the dense eigendecomposition of its
 #: H (N² complex numbers, O(N³) time) is refused: 20 000 followers need 6.4 GB for V alone.
 SPECTRAL_LIMIT = 20000
 
 
 _A = np.array([[0.0, 1.0], [0.0, 0.0]])
-
-
 _B = np.array([[0.0], [1.0]])
-
-
 _C = np.array([[1.0, 0.0]])
 
 
@@ -139,6 +132,20 @@ class LinkCertificate:
 _LINK_PROBLEM = {}
 
 
+def _link_lmi_expr(P, Wz, Mx, tau2, pen, two_alpha, rho, g2, beta):
+    """The link LMI of :func:`_link_lmi` as a cvxpy expression (symmetrised, 4 x 4 over
+    ``[δ; z; r]``), for the solvers of both certificates; the coefficients may be cvxpy
+    parameters, variables (``rho``, ``g2``, ``beta`` in the dense form) or numbers.
+    ``tau2 = τ_M²``, ``pen = (π²/4) e^{-2ατ_M}``, ``two_alpha = 2α``."""
+    Mz, Cy = link_matrices(1.0, 1.0)[1:]  # neither depends on the gains
+    Jx, Jv = np.eye(4)[:2], np.eye(4)[3:4]
+    He = Jx.T @ P @ Mx
+    X = (He + He.T + two_alpha * (Jx.T @ P @ Jx) + tau2 * Wz * (Mz.T @ Mz)
+         - pen * Wz * (Cy.T @ Cy) + rho * (Cy.T @ Cy) - g2 * (Jv.T @ Jv)
+         - beta * (Jv.T @ Cy + Cy.T @ Jv))
+    return (X + X.T) / 2
+
+
 def _link_problem():
     import cvxpy as cp
 
@@ -147,16 +154,11 @@ def _link_problem():
     P = cp.Variable((2, 2), symmetric=True)
     Wz = cp.Variable(nonneg=True)
     g2 = cp.Variable()
-    par = {"Mx": cp.Parameter((2, 4))}
-    par["MzMz"] = cp.Parameter((4, 4), symmetric=True)
-    par["CyCy"] = cp.Parameter((4, 4), symmetric=True)
-    par["two_alpha"] = cp.Parameter(nonneg=True)
-    par["pen"] = cp.Parameter(nonneg=True)
-    Jx, Jz, Jv = np.eye(4)[:2], np.eye(4)[2:3], np.eye(4)[3:4]
-    He = Jx.T @ P @ par["Mx"]
-    X = (He + He.T + par["two_alpha"] * (Jx.T @ P @ Jx) + Wz * par["MzMz"]
-         - par["pen"] * Wz * (Jz.T @ Jz) + par["CyCy"] - g2 * (Jv.T @ Jv))
-    cons = [P >> 1e-6 * np.eye(2), (X + X.T) / 2 << -1e-8 * np.eye(4)]
+    par = {"Mx": cp.Parameter((2, 4)), "tau2": cp.Parameter(nonneg=True),
+           "two_alpha": cp.Parameter(nonneg=True), "pen": cp.Parameter(nonneg=True)}
+    X = _link_lmi_expr(P, Wz, par["Mx"], par["tau2"], par["pen"], par["two_alpha"], 1.0, g2,
+                       0.0)
+    cons = [P >> 1e-6 * np.eye(2), X << -1e-8 * np.eye(4)]
     prob = cp.Problem(cp.Minimize(g2), cons)
     _LINK_PROBLEM["p"] = (prob, P, Wz, g2, par)
     return _LINK_PROBLEM["p"]
@@ -170,13 +172,9 @@ def certify_link(theta, lam, tau_M, alpha=0.0):
     LinkCertificate or None
         None when the solver finds no certificate or its solution fails the verification.
     """
-
-
-    Mx, Mz, Cy = link_matrices(theta, lam)
     prob, P, Wz, g2, par = _link_problem()
-    par["Mx"].value = Mx
-    par["MzMz"].value = tau_M**2 * Mz.T @ Mz
-    par["CyCy"].value = Cy.T @ Cy
+    par["Mx"].value = link_matrices(theta, lam)[0]
+    par["tau2"].value = tau_M**2
     par["two_alpha"].value = 2 * alpha
     par["pen"].value = (math.pi**2 / 4) * math.exp(-2 * alpha * tau_M)
     if not _solved(prob, P):
@@ -231,25 +229,36 @@ def mode_matrices(mu, theta, lam, cbar):
 # ------------------------------------------------------------------------------ a block
 @dataclass
 class BlockData:
-    """What the spectral certificate of one strongly connected block depends on."""
+    """What the spectral certificate of one strongly connected block depends on: its H and
+    its observer links; the link weights ``c``, ``d`` and the link count follow from them."""
 
     nodes: np.ndarray
     H: np.ndarray
-    c: np.ndarray
-    d: np.ndarray
-    links: int
     #: ``(receiver, sender, w)`` per observer link of the block's followers, block positions
     #: (0-based), sender -1 for the leader and for followers of earlier blocks (their inputs
     #: are exogenous to the block); the dense form (:mod:`synth.dense`) needs them one by one.
     link_list: tuple = ()
 
+    @property
+    def c(self):
+        """``c_i = Σ_{l ∈ in(i)} |w_l| = 2 H_ii`` (see :func:`block_data`)."""
+        return 2 * np.diag(self.H)
+
+    @property
+    def d(self):
+        """``d_j = H_jj + Σ_{i in block} a_ij = 2 H_jj - Σ_i H_ij`` (see :func:`block_data`)."""
+        return 2 * np.diag(self.H) - self.H.sum(axis=0)
+
+    @property
+    def links(self):
+        return len(self.link_list)
+
     def signature(self):
         import hashlib
 
         h = hashlib.sha256()
-        for M in (self.H, self.c, self.d):
-            h.update(np.ascontiguousarray(M, dtype=float).tobytes())
-        h.update(repr((self.H.shape, self.links, self.link_list)).encode())
+        h.update(np.ascontiguousarray(self.H, dtype=float).tobytes())
+        h.update(repr((self.H.shape, self.link_list)).encode())
         return h.hexdigest()
 
 
@@ -269,28 +278,22 @@ def block_data(network, nodes):
                          f"{16 * 3 * len(nodes)**2 / 1e9:.1f} GB)")
     pos = {int(v): k for k, v in enumerate(nodes)}
     Hs = np.zeros((len(nodes), len(nodes)))
-    out = np.zeros(len(nodes))
     degree = np.zeros(len(nodes))
-    links = 0
     link_list = []
     pin = network.pinning
     for j, i, a in network.edges:
         i0, j0 = i - 1, j - 1
         if i0 in pos:
             degree[pos[i0]] += a
-            links += 1
             link_list.append((pos[i0], pos.get(j0, -1), -float(a)))
             if j0 in pos:
                 Hs[pos[i0], pos[j0]] -= a
-                out[pos[j0]] += a
     for v, k in pos.items():
         Hs[k, k] = degree[k] + pin[v]
-        links += 1 + (pin[v] > 0)
         link_list.append((k, k, float(Hs[k, k])))
         if pin[v] > 0:
             link_list.append((k, -1, -float(pin[v])))
-    return BlockData(nodes, Hs, 2 * np.diag(Hs), np.diag(Hs) + out, links,
-                     tuple(sorted(link_list)))
+    return BlockData(nodes, Hs, tuple(sorted(link_list)))
 
 
 @dataclass
@@ -363,8 +366,11 @@ def continuous_abscissa(block, theta, lam, cbar):
     continuous measurement (``τ_M -> 0``: ``ẑ ≡ 0``), from the modes of :func:`periodic_limit`
     with their reset state removed.  Negative exactly when continuous-time consensus holds;
     :func:`synth.netcert.tune` uses it to move towards stabilising gains."""
-    return float(max(np.linalg.eigvals(M[:-1, :-1]).real.max()
-                     for M in _synchronous_flows(block, theta, lam, cbar)))
+    return _abscissa(_synchronous_flows(block, theta, lam, cbar))
+
+
+def _abscissa(flows):
+    return float(max(np.linalg.eigvals(M[:-1, :-1]).real.max() for M in flows))
 
 
 def periodic_limit(block, theta, lam, cbar, hmax=2.0, steps=400):
@@ -390,9 +396,19 @@ def first_unstable_period(block, theta, lam, cbar, periods):
     the block's links is unstable (the monodromy of :func:`periodic_limit`'s reduction has an
     eigenvalue of modulus >= 1); ``inf`` if none.  Each answer is exact for its period, so an
     unstable period in ``(τ_m, τ_M]`` proves that no certificate can hold at ``τ_M``."""
+    return _first_unstable(_synchronous_flows(block, theta, lam, cbar), periods)
+
+
+def synchronous_screen(block, theta, lam, cbar, periods):
+    """``(continuous_abscissa, first_unstable_period)`` of the block from one synchronous
+    reduction (one eigendecomposition of H instead of two)."""
+    flows = _synchronous_flows(block, theta, lam, cbar)
+    return _abscissa(flows), _first_unstable(flows, periods)
+
+
+def _first_unstable(flows, periods):
     from scipy.linalg import expm
 
-    flows = _synchronous_flows(block, theta, lam, cbar)
     for h in periods:
         for M in flows:
             n = M.shape[0] - 1  # the last state is the reset one

@@ -48,16 +48,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .certify import certify, decay_rate
+from .certify import certify, input_certificates
 from .exceptions import InputError
 from .sampled import consensus_loop
 
 __all__ = ["TubeCertificate", "tube_certificate"]
-
-#: Fractions of the certified decay rate tried for the input-to-state bound (δ_0 > 0), as in
-#: :func:`synth.certify.ultimate_bound`.
-ALPHA_FRACTIONS = (0.1, 0.3, 0.5, 0.7, 0.9)
-
 
 @dataclass
 class TubeCertificate:
@@ -124,22 +119,17 @@ def _matrix(name, value, rows, cols):
 
 
 def _loop_certificate(system, tau_M, tau_m, delta0, method):
-    """The whole-loop certificate the tube rests on: ``(certificate, alpha, mu)`` with the
-    smallest ``μ/(2α)`` over :data:`ALPHA_FRACTIONS` when ``δ_0 > 0``, else the α = 0 one."""
+    """The whole-loop certificate the tube rests on: ``(certificate, alpha, mu)``, the α = 0 one
+    when ``δ_0 = 0``, else the input-to-state one of :func:`synth.certify.input_certificates`
+    with the smallest ``μ/(2α)``."""
     if delta0 == 0:
         cert = certify(system, tau_M, tau_m, method, 0.0)
         return (cert, 0.0, 0.0) if cert.certified else (None, None, None)
-    rate, _ = decay_rate(system, tau_M, tau_m, method, rel_tol=0.1)
-    if not rate:
+    _, _, pairs = input_certificates(system, tau_M, tau_m, method)
+    if not pairs:
         return None, None, None
-    best = (None, None, None)
-    for frac in ALPHA_FRACTIONS:
-        a = float(rate * frac)
-        c = certify(system, tau_M, tau_m, method, a, with_input=True)
-        if c.certified and c.mu is not None and (
-                best[0] is None or c.mu / a < best[2] / best[1]):
-            best = (c, a, float(c.mu))
-    return best
+    a, c = min(pairs, key=lambda pair: pair[1].mu / pair[0])  # the first of equal ones
+    return c, a, float(c.mu)
 
 
 def tube_certificate(network, theta, lam, cbar, tau_M, tau_m, e0, xt0, offsets, R, r,

@@ -34,7 +34,11 @@ def near_slots(deviation, repulsion=True, duration=20.0,
                              + 0.1 * deviation * rng.uniform(-1, 1, slots.shape)).tolist()}
     data["collision"]["repulsion"] = repulsion
     data["duration"] = duration
-    sc = parse_scenario(data, base=SCENARIOS)
+    return observers_at_truth(parse_scenario(data, base=SCENARIOS))
+
+
+def observers_at_truth(sc):
+    """``sc`` with every observer started at the true state of its sender."""
     model = LoopModel(sc.networks, sc.gains)
     r_all = np.vstack([sc.leader_r0, sc.r_init])
     v_all = np.vstack([sc.leader_v0, sc.v_init])
@@ -86,13 +90,8 @@ def test_tube_is_homogeneous_in_the_initial_errors():
     one = collision_tube(sc)
     N, m = sc.r_init.shape
     f_r = sc.formation.offsets(0.0, N, m)[0]
-    doubled = dataclasses.replace(sc, r_init=f_r + 2 * (sc.r_init - f_r),
-                                  v_init=2 * sc.v_init)
-    model = LoopModel(doubled.networks, doubled.gains)
-    r_all = np.vstack([doubled.leader_r0, doubled.r_init])
-    v_all = np.vstack([doubled.leader_v0, doubled.v_init])
-    doubled = dataclasses.replace(doubled, rhat_init=r_all[model.senders],
-                                  vhat_init=v_all[model.senders])
+    doubled = observers_at_truth(dataclasses.replace(sc, r_init=f_r + 2 * (sc.r_init - f_r),
+                                                     v_init=2 * sc.v_init))
     two = collision_tube(doubled)
     np.testing.assert_allclose(two.radii, 2 * one.radii, rtol=1e-12)
 

@@ -635,13 +635,10 @@ def _collision_lines(s):
                  + (" — COLLISION (within 2r)" if c["collided"] else "")]
     tube = s.get("collision_tube")
     if tube is not None:
-        if tube["certified"]:
-            lines.append(f"  certified tube (all t >= 0, without Theorem 42): every pair at least "
-                         f"{tube['min_distance_bound']:.6g} m apart > {_fmt(tube['threshold'])} m"
-                         f": collision-free")
-        else:
-            lines.append(f"  certified tube (all t >= 0, without Theorem 42): not certified "
-                         f"({tube['status']})")
+        verdict = (f"every pair at least {tube['min_distance_bound']:.6g} m apart > "
+                   f"{_fmt(tube['threshold'])} m: collision-free" if tube["certified"]
+                   else f"not certified ({tube['status']})")
+        lines.append(f"  certified tube (all t >= 0, without Theorem 42): {verdict}")
     lines.append(f"  {c['theorem_42_line']}")
     a40 = s.get("assumption_40") or {}
     if a40.get("holds") is False:

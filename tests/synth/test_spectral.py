@@ -348,7 +348,9 @@ def test_screen_decisions_are_exact_on_the_whole_loop():
     loop has an eigenvalue in the right half plane (c̄ μ λ too large against θ); with
     (12, 1.2, 1) it is Hurwitz but synchronous periodic sampling is unstable at the screened
     period 0.0375 s < τ_M = 0.05 s.  Both abscissae agree
-    with the whole loop's to 1e-9 relative (one 6 x 6 and one 46 x 46 eigenproblem)."""
+    with the whole loop's to 1e-9 relative (one 6 x 6 and one 46 x 46 eigenproblem; the
+    eigenvalue condition numbers are below 12, so the first-order rounding bound
+    cond · ||A|| · eps / |λ| is below 1e-11 on any IEEE machine)."""
     net = ring(6)
     a_bad, _ = screen(net, 26.0, 5.0, 1.0, 0.05)
     whole = np.linalg.eigvals(consensus_loop(net, 26.0, 5.0, 1.0).A).real.max()

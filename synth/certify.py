@@ -74,8 +74,8 @@ import scipy.sparse as sps
 
 from .exceptions import InputError
 
-__all__ = ["METHODS", "Certificate", "certify", "max_tau_M", "decay_rate", "ultimate_bound",
-           "VERTEX_LIMIT", "VERIFY_TOLERANCE"]
+__all__ = ["METHODS", "Certificate", "certify", "lkf_matrix", "max_tau_M", "decay_rate",
+           "ultimate_bound", "VERTEX_LIMIT", "VERIFY_TOLERANCE"]
 
 #: Up to this many clocks the looped method imposes its LMI at every vertex (2^L of them).
 VERTEX_LIMIT = 3
@@ -549,6 +549,37 @@ def _margin_neg(X):
     return -eig[-1] / scale
 
 
+def lkf_matrix(system, P, W, tau_M, alpha, method="wirtinger", inputs=0):
+    """The matrix of the jensen or wirtinger LMI of the module docstring, in numpy.
+
+    ``He(J_ξ^T P M_ξ) + 2α J_ξ^T P J_ξ + Σ_l (c M_{z,l}^T W_l M_{z,l} - g e^{-2ατ_M}
+    J_{z,l}^T W_l J_{z,l})`` over ``[ξ; z; w]`` (``w``: the first ``inputs`` columns of ``D``),
+    with ``(c, g) = (τ_M, 1/τ_M)`` (jensen) or ``(τ_M², π²/4)`` (wirtinger), so that
+    ``V̇ + 2αV <= [ξ; z; w]^T Φ [ξ; z; w]`` between resets.  ``W`` holds one matrix per clock:
+    ``p x p`` (zero outside the clock's components of ``z``) or the block on those components.
+    The verifier of :func:`certify` and the switching certificate (:mod:`synth.switched`) both
+    assemble their LMIs with it.
+    """
+    n, p, q = system.n, system.p, int(inputs)
+    m = n + p + q
+    Mx = np.hstack([system.A, system.G, system.D[:, :q]])
+    Mz = np.hstack([system.E, system.F, np.zeros((p, q))])
+    Jx = np.eye(m)[:n]
+    Phi = _He(Jx.T @ P @ Mx) + 2 * alpha * Jx.T @ P @ Jx
+    gamma = 1.0 / tau_M if method == "jensen" else math.pi**2 / 4
+    cost = tau_M if method == "jensen" else tau_M**2
+    for comps, Wl in zip(system.clocks, W):
+        Wl = np.atleast_2d(np.asarray(Wl, dtype=float))
+        if Wl.shape == (p, p):
+            Wfull = Wl
+        else:
+            Wfull = np.zeros((p, p))
+            Wfull[np.ix_(comps, comps)] = Wl
+        Phi += cost * Mz.T @ Wfull @ Mz
+        Phi[n:n + p, n:n + p] -= gamma * math.exp(-2 * alpha * tau_M) * Wfull
+    return Phi
+
+
 def _verify(system, built, tau_M, tau_m, alpha):
     """Assemble every LMI from the definitions in numpy and return (ok, margin, values)."""
     method = built["method"]
@@ -596,15 +627,12 @@ def _verify(system, built, tau_M, tau_m, alpha):
     Mz = np.hstack([system.E, system.F, np.zeros((p, q))])
     Jx = np.eye(m)[:n]
     Jz = np.eye(m)[n:n + p]
-    Phi0 = _He(Jx.T @ P @ Mx) + 2 * alpha * Jx.T @ P @ Jx
-    gamma = 1.0 / tau_M if method == "jensen" else math.pi**2 / 4
-    cost = tau_M if method == "jensen" else tau_M**2
-    for li, comps in enumerate(system.clocks):
-        Wl = W[li]
+    for Wl in W:
         if np.linalg.eigvalsh((Wl + Wl.T) / 2)[0] < -VERIFY_TOLERANCE * max(np.abs(Wl).max(),
                                                                              1e-300):
             return False, None, {}
-        Phi0 += cost * Mz.T @ Wl @ Mz - gamma * math.exp(-2 * alpha * tau_M) * Jz.T @ Wl @ Jz
+    Phi0 = lkf_matrix(system, P, W, tau_M, alpha, "wirtinger" if method == "looped" else method,
+                      inputs=q)
     values = {"P": P, "W": W}
     mu = None
     if with_input:

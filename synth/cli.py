@@ -106,7 +106,10 @@ def get_parser():
                           description="Certify exponential stability of the loop (2.17)-(2.19) "
                           "with the given gains for sampling intervals up to tau_M (LMIs "
                           "re-verified in numpy).  Exit 0 when certified, 3 when not.")
-    cert.add_argument("graph", metavar="GRAPH", help="graph file or embedded example")
+    cert.add_argument("graph", metavar="GRAPH", nargs="+",
+                      help="graph file or embedded example; a set name (thesis-fig-2.16) or "
+                      "several graphs form a switching set: per-mode certificates, the jump "
+                      "bound mu and the certified average-dwell-time threshold")
     cert.add_argument("--theta", type=_positive_float, required=True)
     cert.add_argument("--lambda", dest="lam", type=_positive_float, required=True)
     cert.add_argument("--cbar", type=_positive_float, required=True)
@@ -130,6 +133,13 @@ def get_parser():
                       help="certify the formation error of (3.5)-(3.7) for the formation of a "
                       "scenario file (its 'formation' section) or of a file holding only that "
                       "mapping (the same loop, Appendix C: the same certificate)")
+    cert.add_argument("--alpha", type=_positive_float, default=None, metavar="RATE",
+                      help="switching set: certify at this rate between switchings only "
+                      "(default: search it for the smallest dwell-time threshold)")
+    cert.add_argument("--average-dwell", dest="average_dwell", type=_positive_float,
+                      default=None, metavar="S",
+                      help="switching set: also report the certified decay rate for this "
+                      "average dwell time")
     cert.add_argument("--json", action="store_true")
     add_quiet(cert)
     cert.set_defaults(handler=_cmd_certify)
@@ -294,7 +304,12 @@ def _cmd_certify(args, out):
     from .netcert import certify_network
     from .progress import progress_for
 
-    network, graphs = _one_graph(args.graph)
+    graphs = _resolve(args.graph)
+    if len(graphs) > 1:
+        return _cmd_certify_switching(args, graphs, out)
+    if args.alpha is not None or args.average_dwell is not None:
+        raise InputError("--alpha and --average-dwell apply to a switching set (several graphs)")
+    network, graphs = _one_graph(args.graph[0])
     sampling = _sampling(args, graphs)
     if args.delta0 is not None and args.delta0 < 0:
         raise InputError(f"delta0 must be >= 0, got {args.delta0!r}")
@@ -317,6 +332,36 @@ def _cmd_certify(args, out):
         out.write(dumps_json(data) + "\n")
     else:
         out.write(_format_certificate(cert, sampling) + "\n")
+    return 0 if cert.certified else 3
+
+
+def _cmd_certify_switching(args, graphs, out):
+    from .progress import progress_for
+    from .switched import certify_switching
+
+    for flag, value in (("--formation", args.formation), ("--delta0", args.delta0),
+                        ("--max-tau-M", args.max_tau_M or None), ("--decay", args.decay or None),
+                        ("--no-decompose", args.no_decompose or None)):
+        if value is not None:
+            raise InputError(f"{flag} is not available for a switching set")
+    if args.method not in ("auto", "wirtinger"):
+        raise InputError(f"a switching set is certified with the wirtinger functional, not "
+                         f"--method {args.method}")
+    sampling = _sampling(args, graphs)
+    with progress_for(args, "synth certify (switching)", unit="LMI") as progress:
+        cert = certify_switching([net for net, _ in graphs], args.theta, args.lam, args.cbar,
+                                 sampling.tau_M, alpha=args.alpha,
+                                 average_dwell=args.average_dwell, progress=progress)
+    if progress.enabled:
+        print(f"synth certify: {cert.solve_seconds:.2f} s", file=sys.stderr)
+    if args.json:
+        data = _without_timings(cert.as_dict())
+        data["sampling"] = sampling.as_dict()
+        out.write(dumps_json(data) + "\n")
+    else:
+        from .report import format_switching_certificate
+
+        out.write(format_switching_certificate(cert, sampling.describe()) + "\n")
     return 0 if cert.certified else 3
 
 

@@ -345,3 +345,42 @@ def format_analytic_decay(result, alpha=None, alpha_note=None):
                      " / (lambda l1): it depends on the initial tracking and estimation errors"
                      + (f" ({alpha_note})" if alpha_note else ""))
     return lines
+
+
+def format_switching_certificate(cert, sampling_line):
+    """The text report of ``synth certify`` on a switching set
+    (:class:`synth.switched.SwitchingCertificate`)."""
+    g = cert.gains
+    lines = [f"synth certify: switching set of {len(cert.names)} graphs "
+             f"({', '.join(cert.names)}), theta = {g['theta']:g}, lambda = {g['lambda']:g}, "
+             f"cbar = {g['cbar']:g}, wirtinger functional per mode",
+             f"  sampling: {sampling_line}; leader input u0 = 0 assumed (as Theorem 29)",
+             f"  {'CERTIFIED' if cert.certified else 'NOT CERTIFIED'}: {cert.status}"]
+    if not cert.certified:
+        return "\n".join(lines)
+    lines.append(f"  every mode decays at alpha = {cert.alpha:.4g} 1/s between switchings "
+                 "(V' + 2 alpha V <= 0):")
+    for mode in cert.per_mode:
+        lines.append(f"    {mode['graph']}: {mode['rows']} LMI rows, verified margin "
+                     f"{mode['lmi_margin']:.3g}")
+    worst = max(cert.mu_pairs, key=cert.mu_pairs.get)
+    lines.append(f"  jump bound at a switching (Assumption 27 restarts the new links' "
+                 f"observers): mu = {cert.mu:.4g} (worst: {worst})")
+    if cert.common:
+        lines.append("  common functional: yes (mu <= 1): certified for every switching signal")
+    else:
+        lines.append(f"  average dwell time threshold tau_a* = ln(mu) / (2 alpha) = "
+                     f"{cert.adt_threshold:.4g} s; dwell time threshold tau_d* = "
+                     f"{cert.dwell_threshold:.4g} s")
+        lines.append("  common functional (arbitrary switching): not found (mu > 1)")
+    lines.append(f"  transient: ||xi(t)|| <= sqrt(kappa mu^N0) exp(-(alpha - ln(mu)/(2 tau_a)) "
+                 f"t) ||xi(0)||, kappa = {cert.kappa:.3g}")
+    if cert.average_dwell is not None:
+        if cert.decay_rate is None:
+            lines.append(f"  tau_a = {cert.average_dwell:g} s is not above the threshold: no "
+                         "decay rate certified")
+        else:
+            lines.append(f"  certified decay rate for tau_a = {cert.average_dwell:g} s: "
+                         f"{cert.decay_rate:.4g} 1/s (alpha = {cert.decay_alpha:.4g}, mu = "
+                         f"{cert.decay_mu:.4g})")
+    return "\n".join(lines)

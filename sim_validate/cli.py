@@ -120,7 +120,9 @@ def get_parser():
     run.set_defaults(handler=_cmd_run)
 
     val = sub.add_parser("validate", help="many seeded runs of one configuration")
-    val.add_argument("graph", metavar="GRAPH", help="graph file or embedded example")
+    val.add_argument("graph", metavar="GRAPH", nargs="+",
+                     help="graph file or embedded example; a set name or several graphs: a "
+                     "switching set, checked against its certificate (synth certify SET)")
     val.add_argument("--theta", type=_positive, required=True)
     val.add_argument("--lambda", dest="lam", type=_positive, required=True)
     val.add_argument("--cbar", type=_positive, required=True)
@@ -144,6 +146,14 @@ def get_parser():
                      help="skip the certificate engine (sampled-data LMI) and its decay rate")
     val.add_argument("--method", choices=NETWORK_METHODS, default="auto",
                      help="method of the certificate engine (default auto, as synth certify)")
+    val.add_argument("--average-dwell", dest="average_dwell", type=_positive, default=None,
+                     metavar="S", help="switching set: average dwell time of the generated "
+                     "switching signals (default 1.05 x the certified threshold)")
+    val.add_argument("--chatter", type=_count, default=2, metavar="N0",
+                     help="switching set: chatter bound N0 of the signals (default 2)")
+    val.add_argument("--alpha", type=_positive, default=None, metavar="RATE",
+                     help="switching set: certify at this rate between switchings (default: "
+                     "the rate search of synth certify)")
     val.add_argument("--json", action="store_true")
     add_quiet(val)
     val.set_defaults(handler=_cmd_validate)
@@ -733,9 +743,9 @@ def _cmd_validate(args, out):
         validate,
     )
 
-    graphs = resolve_graphs(args.graph)
+    graphs = [g for spec in args.graph for g in resolve_graphs(spec)]
     if len(graphs) != 1:
-        raise InputError(f"{args.graph}: validate takes one graph, not a switching set")
+        return _cmd_validate_switching(args, graphs, out)
     network = graphs[0][0]
     network.check_spanning_tree()
     sampling = _validate_sampling(args, graphs)
@@ -787,6 +797,61 @@ def _cmd_validate(args, out):
     failed = (report.passed != report.runs or certificate.get("decay_consistent") is False
               or bool(bound_check and bound_check["violations"]))
     return EXIT_FAILED if failed else 0
+
+
+def _cmd_validate_switching(args, graphs, out):
+    """``validate`` on a switching set: the certificate of :mod:`synth.switched`, then seeded
+    runs with switching signals of the given average dwell time, each checked against the
+    certified envelope (:mod:`sim_validate.switch_check`)."""
+    from synth.switched import certify_switching
+
+    from .switch_check import validate_switching
+
+    networks = [net for net, _ in graphs]
+    sampling = _validate_sampling(args, graphs)
+    with progress_for(args, "sim-validate validate (certificate)", unit="LMI") as progress:
+        cert = certify_switching(networks, args.theta, args.lam, args.cbar, sampling.tau_M,
+                                 alpha=args.alpha, average_dwell=args.average_dwell,
+                                 progress=progress)
+    d = {"graphs": cert.names, "gains": cert.gains, "sampling": sampling.as_dict(),
+         "duration": args.duration, "output_dt": args.output_dt, "seed": args.seed,
+         "certificate": {k: v for k, v in cert.as_dict().items() if k != "solve_seconds"}}
+    if not cert.certified:
+        d["validation"] = None
+        if args.json:
+            out.write(dumps_json(d) + "\n")
+        else:
+            out.write(f"sim-validate validate: {', '.join(cert.names)}: NOT certified "
+                      f"({cert.status}); no runs\n")
+        return EXIT_FAILED
+    with progress_for(args, "sim-validate validate", total=args.runs, unit="run") as progress:
+        report = validate_switching(networks, cert, sampling.tau_M, sampling.tau_m,
+                                    runs=args.runs, duration=args.duration,
+                                    average_dwell=args.average_dwell, chatter=args.chatter,
+                                    output_dt=args.output_dt, seed=args.seed,
+                                    leader_v0=args.v0, progress=progress)
+    d["validation"] = report.as_dict()
+    if args.json:
+        out.write(dumps_json(d) + "\n")
+    else:
+        rate = ("none (tau_a not above the threshold)" if report.certified_rate is None
+                else f"{report.certified_rate:.4g} 1/s")
+        measured = ("none" if report.worst_measured_rate is None
+                    else f"{report.worst_measured_rate:.4g} 1/s")
+        out.write("\n".join([
+            f"sim-validate validate: switching set {', '.join(cert.names)}, theta = "
+            f"{cert.gains['theta']:g}, lambda = {cert.gains['lambda']:g}, cbar = "
+            f"{cert.gains['cbar']:g}",
+            f"  sampling: {sampling.describe()}",
+            f"  certificate: alpha = {cert.alpha:.4g} 1/s, mu = {cert.mu:.4g}, tau_a* = "
+            f"{cert.adt_threshold:.4g} s",
+            f"  switching signals: tau_a = {report.average_dwell:.4g} s, N0 = {report.chatter}, "
+            f"dwell {report.dwell:.4g} s; {report.switchings} switchings in {report.runs} runs",
+            f"  {report.passed}/{report.runs} runs inside the certified envelope (worst "
+            f"lambda_min(P) ||xi||^2 / bound = {report.worst_ratio:.3g} <= 1)",
+            f"  certified decay rate at this tau_a: {rate}; measured worst decay rate of "
+            f"sum ||e_i||: {measured}"]) + "\n")
+    return 0 if report.passed == report.runs else EXIT_FAILED
 
 
 def _format_validate(d, sampling):

@@ -205,18 +205,22 @@ def _cmd_gains(args, out):
         from .theorem29 import theorem29
 
         result = theorem29([net for net, _ in graphs], sampling.tau_M, **options)
+        cert, note = None, None
+        if not args.analytic_only:
+            cert, note = _switching_card(args, graphs, sampling)
         if args.json:
             data = result.to_dict()
             data["sampling"] = sampling.as_dict()
-            data["certified"] = None
-            data["certified_note"] = _SWITCHING_NOTE
+            data["certified"] = None if cert is None else _without_timings(cert.as_dict())
+            if note is not None:
+                data["certified_note"] = note
             out.write(dumps_json(data) + "\n")
         else:
             text = format_theorem29(result)
             if not args.analytic_only:
-                text = f"Certified gains: {_SWITCHING_NOTE}\n\n" + text
+                text = _switching_card_text(cert, note, result) + "\n\n" + text
             out.write(text + "\n")
-        return 0
+        return 0 if cert is None or cert.certified else 3
     from .theorem24 import theorem24
 
     network, example = graphs[0]
@@ -261,8 +265,43 @@ def _cmd_gains(args, out):
     return status
 
 
-_SWITCHING_NOTE = ("the certificate engine covers one fixed topology; for a switching set only "
-                   "Theorem 29's analytic result is available")
+def _switching_card(args, graphs, sampling):
+    """The certificate of :mod:`synth.switched` at the thesis's gains of the set's examples;
+    ``(None, why)`` for graphs that carry no common gains."""
+    from .progress import progress_for
+    from .switched import certify_switching
+
+    gain_sets = [ex.gains[0] if ex is not None and ex.gains else None for _, ex in graphs]
+    if any(g is None for g in gain_sets) or any(g != gain_sets[0] for g in gain_sets):
+        return None, ("no common gains to certify (graph files, or examples with different "
+                      "gains): pass them to synth certify GRAPH GRAPH ... --theta --lambda "
+                      "--cbar")
+    g = gain_sets[0]
+    with progress_for(args, "synth gains (switching certificate)", unit="LMI") as progress:
+        cert = certify_switching([net for net, _ in graphs], g["theta"], g["lambda"],
+                                 g["cbar"], sampling.tau_M, progress=progress)
+    return cert, None
+
+
+def _switching_card_text(cert, note, result):
+    from .report import format_switching_certificate
+
+    theorem = result.values["adt_threshold"]
+    if cert is None:
+        return f"Certified average dwell time: {note}"
+    if cert.certified:
+        head = (f"Certified average dwell time at the thesis's gains: tau_a* = "
+                f"{cert.adt_threshold:.4g} s (Theorem 29, formula set '{result.formulas}', at "
+                f"its own gains: {theorem:.4g} s)")
+    else:
+        head = (f"Certified average dwell time at the thesis's gains: none ({cert.status}); "
+                f"Theorem 29 (formula set '{result.formulas}'): {theorem:.4g} s")
+    return head + "\n" + format_switching_certificate(cert, _result_sampling(result))
+
+
+def _result_sampling(result):
+    """The sampling line of a Theorem 29 result."""
+    return f"tau_m = {result.tau_m:g} s, tau_M = {result.tau_M:g} s"
 
 
 def _one_graph(spec):

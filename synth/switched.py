@@ -435,6 +435,10 @@ class SwitchingCertificate:
         best over the searched ``α``; None when ``τ_a`` is not above its threshold).
     decay_alpha, decay_mu : float or None
         The certificate that gives ``decay_rate``.
+    P, W : list of ndarray
+        The verified matrices of each mode (``W``: one weight per link of ``sset.links[p]``).
+    jumps : dict
+        ``{(p, q): μ_pq}`` by mode index.
     evaluated : list of (float, float)
         The ``(α, μ)`` of every verified candidate of the search.
     solves : int
@@ -463,6 +467,7 @@ class SwitchingCertificate:
     solve_seconds: float = 0.0
     P: list = field(default_factory=list, repr=False)
     W: list = field(default_factory=list, repr=False)
+    jumps: dict = field(default_factory=dict, repr=False)
 
     def rate_at(self, tau_a):
         """The certified state decay rate ``α - ln μ / (2τ_a)`` of this certificate (None
@@ -569,7 +574,8 @@ def certify_switching(networks, theta, lam, cbar, tau_M, alpha=None, average_dwe
         kappa=check.kappa, per_mode=per_mode,
         decay_rate=None if decay is None else decay[0],
         decay_alpha=None if decay is None else decay[1].alpha,
-        decay_mu=None if decay is None else decay[1].mu, P=best.P, W=best.W, **base)
+        decay_mu=None if decay is None else decay[1].mu, P=best.P, W=best.W,
+        jumps=dict(check.mu_pairs), **base)
 
 
 #: Golden ratio conjugate (the golden-section step).

@@ -101,8 +101,10 @@ def test_validate_failing_gains_exit_3(capsys):
       "--tau-M", "0.1"], "argument --theta: must be > 0"),
     (["validate", "thesis-fig-2.3", "--theta", "1", "--lambda", "1", "--cbar", "1",
       "--tau-M", "0.1", "--tau-m", "0.2"], "tau_m must be in [0, tau_M)"),
-    (["validate", "thesis-fig-2.16", "--theta", "1", "--lambda", "1", "--cbar", "1",
-      "--tau-M", "0.1"], "validate takes one graph"),
+    (["validate", "thesis-fig-2.16-g1", "thesis-fig-2.3", "--theta", "1", "--lambda", "1",
+      "--cbar", "1", "--tau-M", "0.1"], "every graph of a switching set has the same followers"),
+    (["validate", "thesis-fig-2.16", "--theta", "10", "--lambda", "0.7", "--cbar", "1.6",
+      "--chatter", "0"], "argument --chatter: must be >= 1"),
     (["examples", "nope"], "unknown scenario 'nope'"),
 ])
 def test_bad_input(capsys, argv, message):

@@ -1,6 +1,7 @@
 """The ``synth`` command line: human and JSON output, examples, and every bad input."""
 
 import json
+import re
 import shutil
 import subprocess
 import sys
@@ -72,7 +73,8 @@ def test_human_report_numbers_match_json(capsys, default_json):
 
 
 def test_switching_set_json(capsys):
-    code, out, _ = run(capsys, "gains", "thesis-fig-2.16", "--json", "--omega-method", "lmi")
+    code, out, _ = run(capsys, "gains", "thesis-fig-2.16", "--json", "--omega-method", "lmi",
+                       "--analytic-only")
     assert code == 0
     d = json.loads(out)
     assert JSON_KEYS <= set(d)
@@ -83,10 +85,17 @@ def test_switching_set_json(capsys):
 
 
 def test_switching_set_human(capsys):
+    """Two graphs of the set: the certified threshold (synth.switched) beside Theorem 29's."""
     code, out, _ = run(capsys, "gains", "thesis-fig-2.16-g1", "thesis-fig-2.16-g2",
                        "--omega-method", "lmi")
     assert code == 0
     assert "Theorem 29 (switching set of 2 graphs)" in out and "(2.34)" in out
+    head = out.splitlines()[0]
+    certified = float(re.search(r"tau_a\* = ([0-9.e+-]+) s", head).group(1))
+    theorem = float(re.search(r"at its own gains: ([0-9.e+-]+) s", head).group(1))
+    # measured: 3.8 s against 9.3e8 s; the certified value is re-verified, Theorem 29's is
+    # the corrected formula (2.34) at its own (tiny) gains
+    assert 0 < certified < 10 and theorem > 1e8
 
 
 def test_graph_file_and_dimension(capsys, tmp_path):

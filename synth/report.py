@@ -372,7 +372,12 @@ def format_switching_certificate(cert, sampling_line):
         lines.append(f"  average dwell time threshold tau_a* = ln(mu) / (2 alpha) = "
                      f"{cert.adt_threshold:.4g} s; dwell time threshold tau_d* = "
                      f"{cert.dwell_threshold:.4g} s")
-        lines.append("  common functional (arbitrary switching): not found (mu > 1)")
+        if cert.mu <= 1 + 2 * cert.mu_rounding:
+            lines.append(f"  common functional (arbitrary switching): up to rounding only — mu - 1 "
+                         f"= {cert.mu - 1:.2g} is the verification's allowance for rounding, "
+                         "so a dwell time is still required, however short")
+        else:
+            lines.append("  common functional (arbitrary switching): not found (mu > 1)")
     lines.append(f"  transient: ||xi(t)|| <= sqrt(kappa mu^N0) exp(-(alpha - ln(mu)/(2 tau_a)) "
                  f"t) ||xi(0)||, kappa = {cert.kappa:.3g}")
     if cert.average_dwell is not None:

@@ -425,7 +425,9 @@ class SwitchingCertificate:
     adt_threshold, dwell_threshold : float or None
         ``τ_a^* = τ_d^* = ln μ / (2α)`` (0 for a common functional).
     common : bool
-        ``μ <= 1``: one functional for every switching signal.
+        ``μ <= 1``: one functional for every switching signal.  A ``μ`` within
+        ``mu_rounding`` of 1 (every ``μ_pq`` is inflated by :data:`MU_ROUNDING`; e.g. two graphs
+        with the same links) is reported with ``common`` False and a tiny threshold.
     kappa : float or None
         ``max λ_max(P_p) / min λ_min(P_p)``: the transient factor of the state bound.
     per_mode : list of dict
@@ -468,6 +470,7 @@ class SwitchingCertificate:
     P: list = field(default_factory=list, repr=False)
     W: list = field(default_factory=list, repr=False)
     jumps: dict = field(default_factory=dict, repr=False)
+    mu_rounding: float = MU_ROUNDING
 
     def rate_at(self, tau_a):
         """The certified state decay rate ``α - ln μ / (2τ_a)`` of this certificate (None

@@ -243,3 +243,14 @@ def test_cli_certify_set_bad_graphs(capsys, tmp_path):
     code, _, err = run(capsys, "certify", "thesis-fig-2.3", "--theta", "10", "--lambda",
                        "0.7", "--cbar", "1.6", "--alpha", "0.1")
     assert code == 2 and "apply to a switching set" in err
+
+
+def test_same_links_other_weights_share_a_functional():
+    """Two graphs with the same links (J = I): one P serves both, so the smallest μ is 1 and
+    the verified μ exceeds it only by the rounding allowance MU_ROUNDING."""
+    a = Network.from_edges(2, [(1, 2)], [1], name="a")
+    b = Network.from_edges(2, [(1, 2)], [1], weights=[0.8], name="b")
+    cert = certify_switching([a, b], *GAINS, TAU_M)
+    assert cert.certified
+    assert 1.0 <= cert.mu <= (1 + MU_ROUNDING) ** 2
+    assert cert.adt_threshold < 1e-5

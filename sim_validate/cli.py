@@ -851,7 +851,8 @@ def _cmd_validate_switching(args, graphs, out):
             f"lambda_min(P) ||xi||^2 / bound = {report.worst_ratio:.3g} <= 1)",
             f"  certified decay rate at this tau_a: {rate}; measured worst decay rate of "
             f"sum ||e_i||: {measured}"]) + "\n")
-    return 0 if report.passed == report.runs else EXIT_FAILED
+    failed = report.passed != report.runs or report.decay_consistent is False
+    return EXIT_FAILED if failed else 0
 
 
 def _format_validate(d, sampling):

@@ -31,7 +31,7 @@ from .scenario import Scenario, random_initial_state
 from .signals import LeaderInput
 from .simulate import simulate
 from .switching import generate_switching
-from .validate import INITIAL_SEED_OFFSET
+from .validate import INITIAL_SEED_OFFSET, decay_consistent
 
 __all__ = ["envelope_ratios", "SwitchingValidation", "validate_switching", "ENVELOPE_RTOL"]
 
@@ -132,11 +132,21 @@ class SwitchingValidation:
     switchings: int
     rows: list = field(default_factory=list)
 
+    @property
+    def decay_consistent(self):
+        """Worst measured rate >= (1 - DECAY_RTOL) x certified rate (None when either is
+        missing): :func:`sim_validate.validate.decay_consistent`, weak evidence beside the
+        envelope, which is the certificate's own statement."""
+        if self.certified_rate is None or self.worst_measured_rate is None:
+            return None
+        return decay_consistent(self.certified_rate, self.worst_measured_rate)
+
     def as_dict(self):
         return {"runs": self.runs, "passed": self.passed, "average_dwell": self.average_dwell,
                 "chatter": self.chatter, "dwell": self.dwell,
                 "certified_rate": self.certified_rate, "worst_ratio": self.worst_ratio,
                 "worst_measured_rate": self.worst_measured_rate,
+                "decay_consistent": self.decay_consistent,
                 "switchings": self.switchings, "envelope_rtol": ENVELOPE_RTOL,
                 "rows": self.rows}
 

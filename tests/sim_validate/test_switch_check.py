@@ -39,7 +39,7 @@ def test_runs_above_the_threshold_stay_in_the_envelope(cert):
     assert 0 < report.worst_ratio <= 1 + ENVELOPE_RTOL
     assert report.switchings >= 30 * 5  # N0 = 2 bursts every ~2 tau_a over 40 s
     assert report.certified_rate == pytest.approx(cert.rate_at(report.average_dwell))
-    assert report.worst_measured_rate >= report.certified_rate
+    assert report.worst_measured_rate >= report.certified_rate and report.decay_consistent
 
 
 def test_the_envelope_holds_far_below_the_threshold(cert):

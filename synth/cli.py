@@ -363,6 +363,13 @@ def _cmd_certify(args, out):
                                max_tau=args.max_tau_M, delta0=args.delta0,
                                decompose=not args.no_decompose, progress=progress,
                                formation=formation)
+    return _write_certificate(args, out, cert, sampling, progress,
+                              lambda: _format_certificate(cert, sampling))
+
+
+def _write_certificate(args, out, cert, sampling, progress, text):
+    """The end of ``synth certify``: the solver time on a terminal, then the JSON or the text
+    (``text()``); exit 0 when certified, 3 when not."""
     if progress.enabled:
         print(f"synth certify: {cert.solve_seconds:.2f} s", file=sys.stderr)
     if args.json:
@@ -370,7 +377,7 @@ def _cmd_certify(args, out):
         data["sampling"] = sampling.as_dict()
         out.write(dumps_json(data) + "\n")
     else:
-        out.write(_format_certificate(cert, sampling) + "\n")
+        out.write(text() + "\n")
     return 0 if cert.certified else 3
 
 
@@ -391,17 +398,10 @@ def _cmd_certify_switching(args, graphs, out):
         cert = certify_switching([net for net, _ in graphs], args.theta, args.lam, args.cbar,
                                  sampling.tau_M, alpha=args.alpha,
                                  average_dwell=args.average_dwell, progress=progress)
-    if progress.enabled:
-        print(f"synth certify: {cert.solve_seconds:.2f} s", file=sys.stderr)
-    if args.json:
-        data = _without_timings(cert.as_dict())
-        data["sampling"] = sampling.as_dict()
-        out.write(dumps_json(data) + "\n")
-    else:
-        from .report import format_switching_certificate
+    from .report import format_switching_certificate
 
-        out.write(format_switching_certificate(cert, sampling.describe()) + "\n")
-    return 0 if cert.certified else 3
+    return _write_certificate(args, out, cert, sampling, progress,
+                              lambda: format_switching_certificate(cert, sampling.describe()))
 
 
 def _without_timings(d):

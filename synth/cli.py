@@ -133,6 +133,10 @@ def get_parser():
                       help="certify the formation error of (3.5)-(3.7) for the formation of a "
                       "scenario file (its 'formation' section) or of a file holding only that "
                       "mapping (the same loop, Appendix C: the same certificate)")
+    cert.add_argument("--attack", action="store_true",
+                      help="with --max-tau-M: also search destabilising schedules (synth "
+                      "attack) and print the bracket certified tau_M <= true limit <= "
+                      "smallest destabilising tau_M found, with their ratio")
     cert.add_argument("--alpha", type=_positive_float, default=None, metavar="RATE",
                       help="switching set: certify at this rate between switchings only "
                       "(default: search it for the smallest dwell-time threshold)")
@@ -143,6 +147,39 @@ def get_parser():
     cert.add_argument("--json", action="store_true")
     add_quiet(cert)
     cert.set_defaults(handler=_cmd_certify)
+
+    att = sub.add_parser("attack", help="search sampling schedules under which the loop grows",
+                         description="Search cyclic sampling schedules with intervals in "
+                         "(tau_m, tau_M) for the largest growth rate of the loop (synchronous "
+                         "periodic, synchronous cyclic patterns, per-link phases and patterns): "
+                         "an upper bracket on the true stability limit.  Exit 0; with --decay, "
+                         "exit 3 when a schedule decays slower than the rate.")
+    att.add_argument("graph", metavar="GRAPH", help="graph file or embedded example")
+    att.add_argument("--theta", type=_positive_float, required=True)
+    att.add_argument("--lambda", dest="lam", type=_positive_float, required=True)
+    att.add_argument("--cbar", type=_positive_float, required=True)
+    att.add_argument("--tau-M", dest="tau_M", type=_positive_float, default=None,
+                     help="largest sampling interval (default: the example's own)")
+    att.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
+                     help="smallest sampling interval (default: the example's own, else 0)")
+    att.add_argument("--min-tau", action="store_true",
+                     help="also scale the best destabilising pattern down to the smallest "
+                     "tau_M at which it still grows")
+    att.add_argument("--decay", type=_positive_float, default=None, metavar="RATE",
+                     help="decay attack: report whether some schedule decays slower than RATE "
+                     "(a certified decay rate is refuted by one; exit 3)")
+    att.add_argument("--schedule", metavar="FILE.csv", default=None,
+                     help="write the best schedule as a receiver,sender,time CSV for "
+                     "sim-validate (a scenario's sampling.schedule)")
+    att.add_argument("--duration", type=_positive_float, default=20.0, metavar="S",
+                     help="length of the written schedule (default 20 s)")
+    att.add_argument("--seed", type=nonnegative_int, default=0, metavar="N",
+                     help="seed of the random restarts (default 0)")
+    att.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
+                     help="start no new search family after S seconds")
+    att.add_argument("--json", action="store_true")
+    add_quiet(att)
+    att.set_defaults(handler=_cmd_attack)
 
     tune = sub.add_parser("tune", help="search (theta, lambda, cbar) maximising the certified "
                           "decay rate")
@@ -329,6 +366,14 @@ def _format_certificate(c, sampling):
         lines.append(f"  certified decay rate: {c.decay_rate:.4g} 1/s")
     if c.tau_M_max is not None:
         lines.append(f"  largest certified tau_M: {c.tau_M_max:.4g} s")
+    b = getattr(c, "bracket", None)
+    if b is not None:
+        if b["min_tau"] is None:
+            lines.append(f"  attack: no destabilising schedule found up to "
+                         f"{b['searched_up_to']:.4g} s: no upper bracket")
+        else:
+            lines.append(f"  bracket: {b['certified']:.4g} s <= true limit <= {b['min_tau']:.4g} s "
+                         f"(destabilising {b['kind']}); certified / attack = {b['ratio']:.3g}")
     if c.formation is not None:
         lines.append(f"  formation ({c.formation}): every figure above holds for the formation "
                      "error e_i = x_i - x_0 - f_i (Appendix C: (3.5)-(3.7) is the consensus "
@@ -357,12 +402,20 @@ def _cmd_certify(args, out):
         from .formation import read_formation_file
 
         formation = read_formation_file(args.formation, network.N)
+    if args.attack and not args.max_tau_M:
+        raise InputError("--attack brackets the largest certified tau_M: give --max-tau-M too")
     with progress_for(args, "synth certify", unit="LMI") as progress:
         cert = certify_network(network, args.theta, args.lam, args.cbar, sampling.tau_M,
                                sampling.tau_m, args.method, decay=args.decay,
                                max_tau=args.max_tau_M, delta0=args.delta0,
                                decompose=not args.no_decompose, progress=progress,
                                formation=formation)
+    if args.attack:
+        from .attack import bracket
+
+        with progress_for(args, "synth certify (attack)", unit="schedule") as progress:
+            cert.bracket = bracket(network, args.theta, args.lam, args.cbar, sampling.tau_m,
+                                   cert.tau_M_max, progress=progress)
     return _write_certificate(args, out, cert, sampling, progress,
                               lambda: _format_certificate(cert, sampling))
 
@@ -402,6 +455,44 @@ def _cmd_certify_switching(args, graphs, out):
 
     return _write_certificate(args, out, cert, sampling, progress,
                               lambda: format_switching_certificate(cert, sampling.describe()))
+
+
+def _cmd_attack(args, out):
+    from .attack import attack, pattern_schedule, write_schedule_csv
+    from .progress import progress_for
+    from .sampled import consensus_loop, link_weights
+
+    network, graphs = _one_graph(args.graph)
+    sampling = _sampling(args, graphs)
+    system = consensus_loop(network, args.theta, args.lam, args.cbar, structure="full")
+    with progress_for(args, "synth attack", unit="schedule") as progress:
+        result = attack(system, sampling.tau_M, sampling.tau_m, seed=args.seed,
+                        time_limit=args.time_limit, min_tau=args.min_tau, progress=progress)
+    if progress.enabled:
+        print(f"synth attack: {result.evaluations} schedules in {result.seconds:.1f} s",
+              file=sys.stderr)
+    written = None
+    if args.schedule is not None:
+        links = sorted(link_weights(network))
+        instants = pattern_schedule(result.pattern, links, args.duration, sampling.tau_m,
+                                    sampling.tau_M)
+        write_schedule_csv(instants, args.schedule)
+        written = {"path": str(args.schedule), "duration": args.duration,
+                   "samples": int(sum(len(t) for t in instants.values()))}
+    refuted = None if args.decay is None else bool(result.growth_rate > -args.decay)
+    data = result.as_dict()
+    data.pop("seconds")
+    data.update(graph=network.name, gains={"theta": args.theta, "lambda": args.lam,
+                                           "cbar": args.cbar},
+                sampling=sampling.as_dict(), schedule=written, decay=args.decay,
+                decay_refuted=refuted)
+    if args.json:
+        out.write(dumps_json(data) + "\n")
+    else:
+        from .report import format_attack
+
+        out.write(format_attack(data) + "\n")
+    return 3 if refuted else 0
 
 
 def _without_timings(d):

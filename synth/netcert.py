@@ -111,6 +111,9 @@ def _distinct(comps):
 class NetworkCertificate:
     """The certificate of one gain triple on a network (see the module docstring).
 
+    ``bracket`` (``synth certify --attack``, :func:`synth.attack.bracket`) holds the smallest
+    destabilising ``τ_M`` found above the largest certified one.
+
     ``cascade_depth`` is the number of blocks on the longest chain of the block-triangular
     loop (1 when it is certified whole).  Its claim: each block decays at its certified rate
     when its inputs vanish, so the loop decays at every rate below ``decay_rate``; blocks with
@@ -134,6 +137,7 @@ class NetworkCertificate:
     status: str = ""
     cascade_depth: int = 1
     formation: str | None = None
+    bracket: dict | None = None
 
     def as_dict(self):
         d = {"certified": self.certified, "method": self.method, "gains": dict(self.gains),
@@ -150,6 +154,8 @@ class NetworkCertificate:
             d["delta0"] = self.delta0
         if self.formation is not None:
             d["formation"] = self.formation
+        if self.bracket is not None:
+            d["bracket"] = self.bracket
         return d
 
 

@@ -389,3 +389,31 @@ def format_switching_certificate(cert, sampling_line):
                          f"{cert.decay_rate:.4g} 1/s (alpha = {cert.decay_alpha:.4g}, mu = "
                          f"{cert.decay_mu:.4g})")
     return "\n".join(lines)
+
+
+def format_attack(d):
+    """The text report of ``synth attack`` (the dict of its ``--json``)."""
+    g = d["gains"]
+    pat = d["pattern"]
+    lines = [f"synth attack: {d['graph']}, theta = {g['theta']:g}, lambda = {g['lambda']:g}, "
+             f"cbar = {g['cbar']:g}",
+             f"  sampling: tau_m = {d['tau_m']:g} s, tau_M = {d['tau_M']:g} s; cyclic schedules "
+             f"searched: {d['evaluations']}"]
+    verdict = "DESTABILISING" if d["destabilising"] else "decaying"
+    lines.append(f"  worst growth rate found: {d['growth_rate']:.4g} 1/s ({verdict}; "
+                 f"{pat['kind']}, cycle {pat['period']:.4g} s)")
+    lines.append("  best per family: " + ", ".join(
+        f"{kind} {rate:.4g}" for kind, rate in d["by_kind"].items()))
+    if d["min_tau"] is not None:
+        lines.append(f"  smallest destabilising tau_M found: {d['min_tau']:.4g} s "
+                     f"({d['min_tau_note']})")
+    if d["decay"] is not None:
+        slowest = -d["growth_rate"]
+        lines.append(f"  decay attack at rate {d['decay']:g} 1/s: slowest decay found "
+                     f"{slowest:.4g} 1/s: " + ("REFUTED (a schedule decays slower)"
+                                              if d["decay_refuted"] else "not refuted"))
+    if d["schedule"] is not None:
+        s = d["schedule"]
+        lines.append(f"  schedule written to {s['path']} ({s['samples']} samples over "
+                     f"{s['duration']:g} s; every link samples at t = 0)")
+    return "\n".join(lines)

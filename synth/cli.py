@@ -106,13 +106,17 @@ def get_parser():
                           description="Certify exponential stability of the loop (2.17)-(2.19) "
                           "with the given gains for sampling intervals up to tau_M (LMIs "
                           "re-verified in numpy).  Exit 0 when certified, 3 when not.")
-    cert.add_argument("graph", metavar="GRAPH", nargs="+",
+    cert.add_argument("graph", metavar="GRAPH", nargs="*",
                       help="graph file or embedded example; a set name (thesis-fig-2.16) or "
                       "several graphs form a switching set: per-mode certificates, the jump "
                       "bound mu and the certified average-dwell-time threshold")
-    cert.add_argument("--theta", type=_positive_float, required=True)
-    cert.add_argument("--lambda", dest="lam", type=_positive_float, required=True)
-    cert.add_argument("--cbar", type=_positive_float, required=True)
+    cert.add_argument("--loop", metavar="FILE", default=None,
+                      help="certify the sampled-data loop x' = A x + B K x(t_k) of a JSON/YAML "
+                      "file (A, B, K, optional clocks, tau_m, tau_M) instead of a graph, with "
+                      "every method that applies")
+    cert.add_argument("--theta", type=_positive_float, default=None)
+    cert.add_argument("--lambda", dest="lam", type=_positive_float, default=None)
+    cert.add_argument("--cbar", type=_positive_float, default=None)
     cert.add_argument("--tau-M", dest="tau_M", type=_positive_float, default=None,
                       help="largest sampling interval (default: the example's own)")
     cert.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
@@ -154,10 +158,13 @@ def get_parser():
                          "periodic, synchronous cyclic patterns, per-link phases and patterns): "
                          "an upper bracket on the true stability limit.  Exit 0; with --decay, "
                          "exit 3 when a schedule decays slower than the rate.")
-    att.add_argument("graph", metavar="GRAPH", help="graph file or embedded example")
-    att.add_argument("--theta", type=_positive_float, required=True)
-    att.add_argument("--lambda", dest="lam", type=_positive_float, required=True)
-    att.add_argument("--cbar", type=_positive_float, required=True)
+    att.add_argument("graph", metavar="GRAPH", nargs="?", default=None,
+                     help="graph file or embedded example")
+    att.add_argument("--loop", metavar="FILE", default=None,
+                     help="attack the sampled-data loop of a file (as synth certify --loop)")
+    att.add_argument("--theta", type=_positive_float, default=None)
+    att.add_argument("--lambda", dest="lam", type=_positive_float, default=None)
+    att.add_argument("--cbar", type=_positive_float, default=None)
     att.add_argument("--tau-M", dest="tau_M", type=_positive_float, default=None,
                      help="largest sampling interval (default: the example's own)")
     att.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
@@ -388,6 +395,9 @@ def _cmd_certify(args, out):
     from .netcert import certify_network
     from .progress import progress_for
 
+    if args.loop is not None:
+        return _cmd_certify_loop(args, out)
+    _need_graph_and_gains(args, "synth certify")
     graphs = _resolve(args.graph)
     if len(graphs) > 1:
         return _cmd_certify_switching(args, graphs, out)
@@ -457,11 +467,84 @@ def _cmd_certify_switching(args, graphs, out):
                               lambda: format_switching_certificate(cert, sampling.describe()))
 
 
+def _need_graph_and_gains(args, prog):
+    """A graph and the three gains, unless ``--loop`` is given (one line, exit 2)."""
+    graphs = args.graph if isinstance(args.graph, list) else [args.graph]
+    if not [g for g in graphs if g is not None]:
+        raise InputError(f"{prog}: give a GRAPH (or --loop FILE)")
+    missing = [flag for flag, v in (("--theta", args.theta), ("--lambda", args.lam),
+                                    ("--cbar", args.cbar)) if v is None]
+    if missing:
+        raise InputError(f"{prog}: the gains are required with a graph: {', '.join(missing)}")
+
+
+def _loop_sampling(args, loop):
+    from ._validate import sampling_bounds
+
+    tau_M = args.tau_M if args.tau_M is not None else loop.tau_M
+    if tau_M is None:
+        raise InputError(f"{loop.source}: no tau_M in the file: pass --tau-M")
+    tau_m = args.tau_m if args.tau_m is not None else (loop.tau_m or 0.0)
+    return sampling_bounds(tau_m, tau_M)
+
+
+def _cmd_certify_loop(args, out):
+    from .certify import METHODS, certify, max_tau_M
+    from .loopfile import applicability, read_loop_file
+    from .progress import progress_for
+
+    if args.graph or any(v is not None for v in (args.theta, args.lam, args.cbar)):
+        raise InputError("--loop takes no GRAPH and no gains (the loop's K is in the file)")
+    for flag, value in (("--formation", args.formation), ("--delta0", args.delta0),
+                        ("--attack", args.attack or None), ("--decay", args.decay or None)):
+        if value is not None:
+            raise InputError(f"{flag} is not available with --loop")
+    loop = read_loop_file(args.loop)
+    tau_m, tau_M = _loop_sampling(args, loop)
+    if args.method == "auto":
+        methods = list(METHODS)
+    elif args.method in METHODS:
+        methods = [args.method]
+    else:
+        raise InputError(f"--method {args.method} certifies networks, not a loop (valid with "
+                         f"--loop: auto, {', '.join(METHODS)})")
+    rows = []
+    with progress_for(args, "synth certify (loop)", unit="LMI") as progress:
+        for method in methods:
+            applies, reason = applicability(loop, method, tau_m)
+            row = {"method": method, "applies": applies}
+            if not applies:
+                row["reason"] = reason
+                rows.append(row)
+                continue
+            c = certify(loop.system, tau_M, tau_m, method)
+            row.update(certified=c.certified, status=c.status, margin=c.margin)
+            if args.max_tau_M:
+                best, _ = max_tau_M(loop.system, tau_m, method, progress=progress)
+                row["tau_M_max"] = best
+            rows.append(row)
+            if progress is not None:
+                progress.update(1, status=method)
+    certified = any(r.get("certified") for r in rows)
+    data = {"loop": loop.as_dict(), "tau_m": tau_m, "tau_M": tau_M, "methods": rows,
+            "certified": certified}
+    if args.json:
+        out.write(dumps_json(data) + "\n")
+    else:
+        from .report import format_loop_certificates
+
+        out.write(format_loop_certificates(data) + "\n")
+    return 0 if certified else 3
+
+
 def _cmd_attack(args, out):
     from .attack import attack, pattern_schedule, write_schedule_csv
     from .progress import progress_for
     from .sampled import consensus_loop, link_weights
 
+    if args.loop is not None:
+        return _cmd_attack_loop(args, out)
+    _need_graph_and_gains(args, "synth attack")
     network, graphs = _one_graph(args.graph)
     sampling = _sampling(args, graphs)
     system = consensus_loop(network, args.theta, args.lam, args.cbar, structure="full")
@@ -486,6 +569,34 @@ def _cmd_attack(args, out):
                                            "cbar": args.cbar},
                 sampling=sampling.as_dict(), schedule=written, decay=args.decay,
                 decay_refuted=refuted)
+    if args.json:
+        out.write(dumps_json(data) + "\n")
+    else:
+        from .report import format_attack
+
+        out.write(format_attack(data) + "\n")
+    return 3 if refuted else 0
+
+
+def _cmd_attack_loop(args, out):
+    from .attack import attack
+    from .loopfile import read_loop_file
+    from .progress import progress_for
+
+    if args.graph or any(v is not None for v in (args.theta, args.lam, args.cbar)):
+        raise InputError("--loop takes no GRAPH and no gains (the loop's K is in the file)")
+    if args.schedule is not None:
+        raise InputError("--schedule writes a network's links; a loop file has none")
+    loop = read_loop_file(args.loop)
+    tau_m, tau_M = _loop_sampling(args, loop)
+    with progress_for(args, "synth attack (loop)", unit="schedule") as progress:
+        result = attack(loop.system, tau_M, tau_m, seed=args.seed, time_limit=args.time_limit,
+                        min_tau=args.min_tau, progress=progress)
+    refuted = None if args.decay is None else bool(result.growth_rate > -args.decay)
+    data = result.as_dict()
+    data.pop("seconds")
+    data.update(graph=f"loop {loop.source}", loop=loop.as_dict(), gains=None,
+                schedule=None, decay=args.decay, decay_refuted=refuted)
     if args.json:
         out.write(dumps_json(data) + "\n")
     else:

@@ -395,8 +395,9 @@ def format_attack(d):
     """The text report of ``synth attack`` (the dict of its ``--json``)."""
     g = d["gains"]
     pat = d["pattern"]
-    lines = [f"synth attack: {d['graph']}, theta = {g['theta']:g}, lambda = {g['lambda']:g}, "
-             f"cbar = {g['cbar']:g}",
+    gains = ("" if g is None else
+             f", theta = {g['theta']:g}, lambda = {g['lambda']:g}, cbar = {g['cbar']:g}")
+    lines = [f"synth attack: {d['graph']}{gains}",
              f"  sampling: tau_m = {d['tau_m']:g} s, tau_M = {d['tau_M']:g} s; cyclic schedules "
              f"searched: {d['evaluations']}"]
     verdict = "DESTABILISING" if d["destabilising"] else "decaying"
@@ -416,4 +417,25 @@ def format_attack(d):
         s = d["schedule"]
         lines.append(f"  schedule written to {s['path']} ({s['samples']} samples over "
                      f"{s['duration']:g} s; every link samples at t = 0)")
+    return "\n".join(lines)
+
+
+def format_loop_certificates(d):
+    """The text report of ``synth certify --loop`` (the dict of its ``--json``)."""
+    loop = d["loop"]
+    lines = [f"synth certify --loop {loop['source']}: {loop['states']} states, {loop['inputs']} "
+             f"input(s), {loop['clocks']} clock(s); A + BK "
+             f"{'Hurwitz' if loop['closed_loop_hurwitz'] else 'NOT Hurwitz'}",
+             f"  sampling: tau_m = {d['tau_m']:g} s, tau_M = {d['tau_M']:g} s"]
+    for r in d["methods"]:
+        if not r["applies"]:
+            lines.append(f"  {r['method']:<10} does not apply: {r['reason']}")
+            continue
+        line = (f"  {r['method']:<10} "
+                + (f"CERTIFIED (margin {r['margin']:.3g})" if r["certified"] else r["status"]))
+        if "tau_M_max" in r:
+            best = r["tau_M_max"]
+            line += ("; largest certified tau_M: none" if best is None
+                     else f"; largest certified tau_M: {best:.5g} s")
+        lines.append(line)
     return "\n".join(lines)

@@ -15,7 +15,12 @@ Run: python benchmarks/bench_certify.py [--skip-n30] [--runs 100]
 """
 
 import argparse
+import json
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 from _common import random_network
@@ -27,8 +32,12 @@ from synth.graph import Network
 from synth.netcert import certify_network
 from synth.sampled import consensus_loop, zoh_loop
 
-PUBLISHED = {"jensen": "0.869 [Fridman et al. 2004]", "wirtinger": "1.69 [Liu & Fridman 2012]",
-             "looped": "1.7279 [Seuret 2012]", "clock": "~1.72 [Briat 2013]"}
+#: Published figures for the benchmark (seconds) and their source; the issue's list.
+PUBLISHED = {"jensen": (0.869, "input delay, Fridman et al. 2004"),
+             "wirtinger": (1.69, "Wirtinger, Liu & Fridman 2012"),
+             "looped": (1.723, "looped functional, Seuret 2012"),
+             "clock": (1.7279, "clock-dependent SOS, Briat 2013")}
+BENCH_LOOP = "A: [[0, 1], [0, -0.1]]\nB: [[0], [0.1]]\nK: [[-3.75, -11.5]]\ntau_M: 1.0\n"
 
 
 def periodic_limit(system, hmax=5.0, steps=2000):
@@ -40,18 +49,39 @@ def periodic_limit(system, hmax=5.0, steps=2000):
     return np.inf
 
 
+def _synth(argv):
+    """Run ``synth ARGV`` as a child process: its JSON and wall seconds."""
+    exe = Path(sys.executable).with_name("synth")
+    start = time.perf_counter()
+    proc = subprocess.run([str(exe), *argv], capture_output=True, text=True)
+    seconds = time.perf_counter() - start
+    if proc.returncode not in (0, 3):
+        sys.exit(f"synth {' '.join(argv)} failed: {proc.stderr.strip()}")
+    return json.loads(proc.stdout), seconds
+
+
 def benchmark():
     A = np.array([[0.0, 1.0], [0.0, -0.1]])
     B = np.array([[0.0], [0.1]])
     K = -np.array([[3.75, 11.5]])
     system = zoh_loop(A, B, K)
     exact = periodic_limit(system, 3.0, 6000)
-    print(f"1. benchmark: exact periodic limit {exact:.4f} s")
-    for method in ("jensen", "wirtinger", "looped", "clock"):
-        start = time.perf_counter()
-        tau, cert = max_tau_M(system, method=method, rel_tol=1e-3)
-        print(f"   {method:10s} certifies {tau:.4f} s (verified margin {cert.margin:.2g}; "
-              f"{time.perf_counter() - start:.1f} s); published {PUBLISHED[method]}")
+    print(f"1. benchmark: exact periodic limit {exact:.4f} s; each method through the whole "
+          "'synth certify --loop FILE --max-tau-M --method M' process")
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "benchmark.yaml"
+        path.write_text(BENCH_LOOP)
+        for method in ("jensen", "wirtinger", "looped", "clock"):
+            d, seconds = _synth(["certify", "--loop", str(path), "--max-tau-M", "--method",
+                                 method, "--json", "--quiet"])
+            tau = d["methods"][0]["tau_M_max"]
+            value, source = PUBLISHED[method]
+            print(f"   {method:10s} certifies {tau:.4f} s in {seconds:.1f} s; published "
+                  f"{value} ({source}): ratio {tau / value:.3f}; / exact {tau / exact:.3f}")
+        d, seconds = _synth(["attack", "--loop", str(path), "--tau-M", "1.8", "--min-tau",
+                             "--json", "--quiet"])
+        print(f"   synth attack --loop: smallest destabilising tau_M {d['min_tau']:.4f} s in "
+              f"{seconds:.1f} s ({d['pattern']['kind']}); / exact {d['min_tau'] / exact:.4f}")
     # the clock-dependent function is piecewise linear on a uniform grid: refining the grid
     # approaches the aperiodic limit (32 segments is the library default)
     for segments in (64, 128, 256):

@@ -121,7 +121,7 @@ def get_parser():
                       help="largest sampling interval (default: the example's own)")
     cert.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
                       help="smallest sampling interval (default: the example's own, else 0)")
-    cert.add_argument("--method", default="auto", choices=NETWORK_METHODS,
+    cert.add_argument("--method", default="auto", choices=(*NETWORK_METHODS, "clock"),
                       help="certificate method (default auto: the monolithic wirtinger LMI for "
                       "blocks of at most 40 states, the scalable spectral certificate beyond; "
                       "the report names the method of every block)")
@@ -403,6 +403,9 @@ def _cmd_certify(args, out):
         return _cmd_certify_switching(args, graphs, out)
     if args.alpha is not None or args.average_dwell is not None:
         raise InputError("--alpha and --average-dwell apply to a switching set (several graphs)")
+    if args.method == "clock":
+        raise InputError("--method clock needs a single sampling clock: it certifies a loop "
+                         "file (--loop), not a network (one clock per link)")
     network, graphs = _one_graph(args.graph[0])
     sampling = _sampling(args, graphs)
     if args.delta0 is not None and args.delta0 < 0:

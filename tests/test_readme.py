@@ -128,9 +128,11 @@ def test_scenario_examples_are_accepted(tmp_path):
 
 @pytest.mark.parametrize("command", ["certify", "tune", "gains"])
 def test_method_choices_match_the_cli(command):
-    from synth.cli import NETWORK_METHODS
+    from synth.cli import get_parser
 
+    sub = next(a for a in get_parser()._actions if a.dest == "command").choices[command]
+    choices = next(a for a in sub._actions if a.dest == "method").choices
     synopsis = re.search(rf"synth {command} .*?(?:```|\n\n)", README, flags=re.S).group(0)
     listed = re.search(r"--method ([a-z|]+)", synopsis)
     assert listed is not None, f"README synopsis of synth {command} lists no --method"
-    assert tuple(listed.group(1).split("|")) == NETWORK_METHODS
+    assert tuple(listed.group(1).split("|")) == tuple(choices)

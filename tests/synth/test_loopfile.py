@@ -132,3 +132,9 @@ def test_graph_commands_still_need_gains(capsys):
     assert code == 2 and "--lambda, --cbar" in err
     code, _, err = run(capsys, "attack", "--theta", "13", "--lambda", "1", "--cbar", "1")
     assert code == 2 and "give a GRAPH" in err
+
+
+def test_clock_method_refuses_a_network(capsys):
+    code, _, err = run(capsys, "certify", "thesis-fig-2.3", "--theta", "13", "--lambda", "1.2",
+                       "--cbar", "1", "--method", "clock")
+    assert code == 2 and "--loop" in err

@@ -36,7 +36,8 @@ from synth.sampled import consensus_loop, zoh_loop
 PUBLISHED = {"jensen": (0.869, "input delay, Fridman et al. 2004"),
              "wirtinger": (1.69, "Wirtinger, Liu & Fridman 2012"),
              "looped": (1.723, "looped functional, Seuret 2012"),
-             "clock": (1.7279, "clock-dependent SOS, Briat 2013")}
+             "clock": (1.7279, "clock-dependent SOS, Briat 2013"),
+             "lifted": (1.7294, "SOS looped functional, 4.5 s")}
 BENCH_LOOP = "A: [[0, 1], [0, -0.1]]\nB: [[0], [0.1]]\nK: [[-3.75, -11.5]]\ntau_M: 1.0\n"
 
 
@@ -71,7 +72,7 @@ def benchmark():
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "benchmark.yaml"
         path.write_text(BENCH_LOOP)
-        for method in ("jensen", "wirtinger", "looped", "clock"):
+        for method in ("jensen", "wirtinger", "looped", "clock", "lifted"):
             d, seconds = _synth(["certify", "--loop", str(path), "--max-tau-M", "--method",
                                  method, "--json", "--quiet"])
             tau = d["methods"][0]["tau_M_max"]

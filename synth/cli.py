@@ -121,7 +121,7 @@ def get_parser():
                       help="largest sampling interval (default: the example's own)")
     cert.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
                       help="smallest sampling interval (default: the example's own, else 0)")
-    cert.add_argument("--method", default="auto", choices=(*NETWORK_METHODS, "clock"),
+    cert.add_argument("--method", default="auto", choices=(*NETWORK_METHODS, "clock", "lifted"),
                       help="certificate method (default auto: the monolithic wirtinger LMI for "
                       "blocks of at most 40 states, the scalable spectral certificate beyond; "
                       "the report names the method of every block)")
@@ -403,9 +403,9 @@ def _cmd_certify(args, out):
         return _cmd_certify_switching(args, graphs, out)
     if args.alpha is not None or args.average_dwell is not None:
         raise InputError("--alpha and --average-dwell apply to a switching set (several graphs)")
-    if args.method == "clock":
-        raise InputError("--method clock needs a single sampling clock: it certifies a loop "
-                         "file (--loop), not a network (one clock per link)")
+    if args.method in ("clock", "lifted"):
+        raise InputError(f"--method {args.method} needs a single sampling clock: it certifies "
+                         "a loop file (--loop), not a network (one clock per link)")
     network, graphs = _one_graph(args.graph[0])
     sampling = _sampling(args, graphs)
     if args.delta0 is not None and args.delta0 < 0:
@@ -492,8 +492,9 @@ def _loop_sampling(args, loop):
 
 
 def _cmd_certify_loop(args, out):
-    from .certify import METHODS, certify, max_tau_M
-    from .loopfile import applicability, read_loop_file
+    from .certify import certify, max_tau_M
+    from .lifted import certify_lifted, max_tau_lifted
+    from .loopfile import LOOP_METHODS, applicability, read_loop_file
     from .progress import progress_for
 
     if args.graph or any(v is not None for v in (args.theta, args.lam, args.cbar)):
@@ -505,12 +506,12 @@ def _cmd_certify_loop(args, out):
     loop = read_loop_file(args.loop)
     tau_m, tau_M = _loop_sampling(args, loop)
     if args.method == "auto":
-        methods = list(METHODS)
-    elif args.method in METHODS:
+        methods = list(LOOP_METHODS)
+    elif args.method in LOOP_METHODS:
         methods = [args.method]
     else:
         raise InputError(f"--method {args.method} certifies networks, not a loop (valid with "
-                         f"--loop: auto, {', '.join(METHODS)})")
+                         f"--loop: auto, {', '.join(LOOP_METHODS)})")
     rows = []
     with progress_for(args, "synth certify (loop)", unit="LMI") as progress:
         for method in methods:
@@ -520,10 +521,16 @@ def _cmd_certify_loop(args, out):
                 row["reason"] = reason
                 rows.append(row)
                 continue
-            c = certify(loop.system, tau_M, tau_m, method)
+            if method == "lifted":
+                c = certify_lifted(loop.system, tau_M, tau_m)
+            else:
+                c = certify(loop.system, tau_M, tau_m, method)
             row.update(certified=c.certified, status=c.status, margin=c.margin)
             if args.max_tau_M:
-                best, _ = max_tau_M(loop.system, tau_m, method, progress=progress)
+                if method == "lifted":
+                    best, _ = max_tau_lifted(loop.system, tau_m, hi=tau_M, progress=progress)
+                else:
+                    best, _ = max_tau_M(loop.system, tau_m, method, progress=progress)
                 row["tau_M_max"] = best
             rows.append(row)
             if progress is not None:

@@ -19,8 +19,9 @@ Which method applies (:func:`applicability`): the Lyapunov–Krasovskii methods 
 wirtinger, looped) certify every interval in ``(0, τ_M]`` whatever ``τ_m``, so they cannot apply
 when ``A + BK`` is not Hurwitz (arbitrarily fast sampling then behaves like the unstable
 continuous loop); looped needs at most :data:`synth.certify.VERTEX_LIMIT` clocks.  The clock
-method certifies intervals in ``[τ_m, τ_M]`` — the interval certificate an unstable continuous
-loop needs, with ``τ_m > 0`` — for a single clock.
+method and the lifted certificate (:mod:`synth.lifted`) certify intervals in ``[τ_m, τ_M]`` —
+the interval certificate an unstable continuous loop needs, with ``τ_m > 0`` — for a single
+clock.
 """
 
 from dataclasses import dataclass
@@ -32,7 +33,7 @@ from .exceptions import InputError
 from .graph import read_data_file
 from .sampled import SampledDataSystem, zoh_loop
 
-__all__ = ["Loop", "read_loop_file", "parse_loop", "applicability"]
+__all__ = ["Loop", "read_loop_file", "parse_loop", "applicability", "LOOP_METHODS"]
 
 
 @dataclass
@@ -159,10 +160,21 @@ def closed_loop_hurwitz(loop):
     return bool(np.linalg.eigvals(loop.A + loop.B @ loop.K).real.max() < 0)
 
 
+#: The methods ``--loop`` runs: those of :mod:`synth.certify` and the lifted certificate
+#: (:mod:`synth.lifted`).
+LOOP_METHODS = (*METHODS, "lifted")
+
+
 def applicability(loop, method, tau_m):
-    """``(applies, reason)`` for one method of :data:`synth.certify.METHODS` on ``loop``."""
-    if method not in METHODS:
+    """``(applies, reason)`` for one method of :data:`LOOP_METHODS` on ``loop``."""
+    if method not in LOOP_METHODS:
         return False, f"unknown method {method!r}"
+    if method == "lifted":
+        if loop.clocks != 1:
+            return False, f"the lifted certificate needs one clock (this loop has {loop.clocks})"
+        if not closed_loop_hurwitz(loop) and tau_m <= 0:
+            return False, ("A + BK is not Hurwitz: an interval certificate needs tau_m > 0")
+        return True, ""
     if method == "clock":
         if loop.clocks != 1:
             return False, f"the clock method needs one clock (this loop has {loop.clocks})"
@@ -171,7 +183,7 @@ def applicability(loop, method, tau_m):
         return True, ""
     if not closed_loop_hurwitz(loop):
         return False, ("A + BK is not Hurwitz, so no certificate can cover arbitrarily short "
-                       "intervals; only the clock method (with tau_m > 0) applies")
+                       "intervals; only the clock and lifted methods (with tau_m > 0) apply")
     if method == "looped" and loop.clocks > VERTEX_LIMIT:
         return False, f"looped handles at most {VERTEX_LIMIT} clocks ({loop.clocks} here)"
     return True, ""

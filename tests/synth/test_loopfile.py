@@ -3,8 +3,8 @@
 Reference values: the standard benchmark (A = [[0, 1], [0, -0.1]], B = [0, 0.1]^T,
 K = -[3.75, 11.5]; exact periodic limit 1.7294 s) certified by each method as in
 benchmarks/bench_certify.py (jensen 0.869 as published by Fridman et al. 2004; wirtinger
-1.365, looped 1.532, clock 1.654 at 32 segments), to 1 %: each is a bisection endpoint to
-0.1 % and another BLAS can move a borderline verdict by a step.
+1.365, looped 1.532, clock 1.654 at 32 segments; lifted at least 1.7285), to 1 %: each is a
+bisection endpoint to 0.1 % and another BLAS can move a borderline verdict by a step.
 """
 
 import json
@@ -43,6 +43,7 @@ def test_benchmark_through_the_loop_file(capsys, tmp_path):
     for method, expected in (("jensen", 0.869), ("wirtinger", 1.365), ("looped", 1.532),
                              ("clock", 1.654)):
         assert best[method] == pytest.approx(expected, rel=1e-2), method
+    assert best["lifted"] >= 1.7285  # the issue's target (tests/synth/test_lifted.py)
     assert all(value < 1.7294 for value in best.values())  # never beyond the exact limit
 
 
@@ -69,6 +70,7 @@ def test_unstable_continuous_loop_needs_an_interval(capsys, tmp_path):
     rows = json.loads(out)["methods"]
     assert not any(r["applies"] for r in rows)
     assert "tau_m > 0" in rows[-1]["reason"] and "not Hurwitz" in rows[0]["reason"]
+    assert "lifted" in rows[0]["reason"]
     code, out, _ = run(capsys, "certify", "--loop", path, "--tau-m", "2.6", "--tau-M", "2.8",
                        "--json")
     assert code == 0

@@ -41,6 +41,14 @@ Methods (``method=`` registry :data:`METHODS`)
     every segment (exact: affine in d there) and jump ``J 𝒫(h) J ⪯ 𝒫(0)`` for every
     ``h ∈ [τ_m, τ_M]`` (at the grid nodes, with τ_m added: exact for the same reason).
 
+What the wirtinger method leaves out: its functional is ``ξ^T P ξ`` plus the Wirtinger term
+alone.  The published Wirtinger-based figure on the standard benchmark, 1.69 s [LF12]_, and the
+refined input-delay figure 1.695 s [FSR04]_ come from richer functionals (terms weighted by the
+time to the next instant, on the state augmented with the sampled state) that are not
+reproduced here; this implementation certifies 1.365 s.  The ``looped`` method carries terms
+of that kind (1.532 s), and for a single clock the lifted certificate of :mod:`synth.lifted`
+reaches 1.7293 s against the exact periodic limit 1.72941 s.
+
 Every solution is re-verified outside the solver: the LMI matrices are assembled again in numpy
 from the returned variables (from the definitions above, not from the solver's data) and must be
 negative definite (Lyapunov matrices positive definite) with a margin scaled to their norm; an

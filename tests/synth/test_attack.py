@@ -197,3 +197,18 @@ def test_growth_rate_closed_form():
     expected = math.log(abs(math.exp(-a * h) + (b / a) * (1 - math.exp(-a * h)))) / h
     assert growth_rate(system, Pattern(h, [np.array([0.0])])) == pytest.approx(expected,
                                                                                rel=1e-12)
+
+
+def test_cli_certify_bracket(capsys):
+    """synth certify --max-tau-M --attack: certified <= smallest destabilising tau_M found."""
+    code, out, _ = run_cli(main, capsys, "certify", "thesis-fig-2.16-g1", "--theta", "10",
+                           "--lambda", "0.7", "--cbar", "1.6", "--max-tau-M", "--attack",
+                           "--json")
+    assert code == 0
+    b = json.loads(out)["bracket"]
+    assert b["certified"] == json.loads(out)["tau_M_max"]
+    assert b["min_tau"] is not None and b["certified"] < b["min_tau"]
+    assert b["ratio"] == pytest.approx(b["certified"] / b["min_tau"]) and 0 < b["ratio"] < 1
+    code, _, err = run_cli(main, capsys, "certify", "thesis-fig-2.16-g1", "--theta", "10",
+                           "--lambda", "0.7", "--cbar", "1.6", "--attack")
+    assert code == 2 and "--max-tau-M" in err

@@ -572,13 +572,18 @@ def _cmd_attack(args, out):
         write_schedule_csv(instants, args.schedule)
         written = {"path": str(args.schedule), "duration": args.duration,
                    "samples": int(sum(len(t) for t in instants.values()))}
+    return _write_attack(args, out, result, graph=network.name,
+                         gains={"theta": args.theta, "lambda": args.lam, "cbar": args.cbar},
+                         sampling=sampling.as_dict(), schedule=written)
+
+
+def _write_attack(args, out, result, **about):
+    """The end of ``synth attack``: the JSON or the text, with the decay attack's verdict;
+    exit 3 when a schedule decays slower than ``--decay``, else 0."""
     refuted = None if args.decay is None else bool(result.growth_rate > -args.decay)
     data = result.as_dict()
     data.pop("seconds")
-    data.update(graph=network.name, gains={"theta": args.theta, "lambda": args.lam,
-                                           "cbar": args.cbar},
-                sampling=sampling.as_dict(), schedule=written, decay=args.decay,
-                decay_refuted=refuted)
+    data.update(about, decay=args.decay, decay_refuted=refuted)
     if args.json:
         out.write(dumps_json(data) + "\n")
     else:
@@ -602,18 +607,8 @@ def _cmd_attack_loop(args, out):
     with progress_for(args, "synth attack (loop)", unit="schedule") as progress:
         result = attack(loop.system, tau_M, tau_m, seed=args.seed, time_limit=args.time_limit,
                         min_tau=args.min_tau, progress=progress)
-    refuted = None if args.decay is None else bool(result.growth_rate > -args.decay)
-    data = result.as_dict()
-    data.pop("seconds")
-    data.update(graph=f"loop {loop.source}", loop=loop.as_dict(), gains=None,
-                schedule=None, decay=args.decay, decay_refuted=refuted)
-    if args.json:
-        out.write(dumps_json(data) + "\n")
-    else:
-        from .report import format_attack
-
-        out.write(format_attack(data) + "\n")
-    return 3 if refuted else 0
+    return _write_attack(args, out, result, graph=f"loop {loop.source}", loop=loop.as_dict(),
+                         gains=None, schedule=None)
 
 
 def _without_timings(d):

@@ -367,8 +367,10 @@ def _format_certificate(c, sampling):
              f"  {'CERTIFIED' if c.certified else 'NOT CERTIFIED'}: {c.status}"
              + (f" (verified margin {c.margin:.3g})" if c.margin is not None else "")]
     if c.decomposed:
-        lines.append(f"  the loop is block-triangular: {len(c.components)} blocks (strongly "
-                     "connected components) certified separately")
+        what = ("observer links and followers, one clock each" if c.method == "lifted"
+                else "strongly connected components")
+        lines.append(f"  the loop is block-triangular: {len(c.components)} blocks ({what}) "
+                     "certified separately")
     if c.decay_rate is not None:
         lines.append(f"  certified decay rate: {c.decay_rate:.4g} 1/s")
     if c.tau_M_max is not None:
@@ -403,9 +405,9 @@ def _cmd_certify(args, out):
         return _cmd_certify_switching(args, graphs, out)
     if args.alpha is not None or args.average_dwell is not None:
         raise InputError("--alpha and --average-dwell apply to a switching set (several graphs)")
-    if args.method in ("clock", "lifted"):
-        raise InputError(f"--method {args.method} needs a single sampling clock: it certifies "
-                         "a loop file (--loop), not a network (one clock per link)")
+    if args.method == "clock":
+        raise InputError("--method clock needs a single sampling clock: it certifies a loop "
+                         "file (--loop), not a network (one clock per link)")
     network, graphs = _one_graph(args.graph[0])
     sampling = _sampling(args, graphs)
     if args.delta0 is not None and args.delta0 < 0:
@@ -418,11 +420,14 @@ def _cmd_certify(args, out):
     if args.attack and not args.max_tau_M:
         raise InputError("--attack brackets the largest certified tau_M: give --max-tau-M too")
     with progress_for(args, "synth certify", unit="LMI") as progress:
-        cert = certify_network(network, args.theta, args.lam, args.cbar, sampling.tau_M,
-                               sampling.tau_m, args.method, decay=args.decay,
-                               max_tau=args.max_tau_M, delta0=args.delta0,
-                               decompose=not args.no_decompose, progress=progress,
-                               formation=formation)
+        if args.method == "lifted":
+            cert = _certify_lifted_network(args, network, sampling, formation, progress)
+        else:
+            cert = certify_network(network, args.theta, args.lam, args.cbar, sampling.tau_M,
+                                   sampling.tau_m, args.method, decay=args.decay,
+                                   max_tau=args.max_tau_M, delta0=args.delta0,
+                                   decompose=not args.no_decompose, progress=progress,
+                                   formation=formation)
     if args.attack:
         from .attack import bracket
 
@@ -431,6 +436,22 @@ def _cmd_certify(args, out):
                                    cert.tau_M_max, progress=progress)
     return _write_certificate(args, out, cert, sampling, progress,
                               lambda: _format_certificate(cert, sampling))
+
+
+def _certify_lifted_network(args, network, sampling, formation, progress):
+    """``--method lifted`` on a graph (:func:`synth.lifted.certify_network_lifted`)."""
+    from .lifted import certify_network_lifted
+
+    for flag, value in (("--delta0", args.delta0), ("--no-decompose", args.no_decompose or None)):
+        if value is not None:
+            raise InputError(f"{flag} is not available with --method lifted")
+    cert = certify_network_lifted(network, args.theta, args.lam, args.cbar, sampling.tau_M,
+                                  sampling.tau_m, max_tau=args.max_tau_M, progress=progress)
+    if not args.decay:
+        cert.decay_rate = None
+    if formation is not None:  # the same loop (synth.formation): the same certificate
+        cert.formation = formation.description
+    return cert
 
 
 def _write_certificate(args, out, cert, sampling, progress, text):

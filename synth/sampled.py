@@ -38,7 +38,7 @@ import numpy as np
 from .exceptions import InputError
 
 __all__ = ["SampledDataSystem", "zoh_loop", "consensus_loop", "lift", "subsystem", "link_weights",
-           "cascade_components", "consensus_components", "scc_order"]
+           "cascade_components", "consensus_components", "scc_order", "link_components"]
 
 
 @dataclass
@@ -355,3 +355,33 @@ def consensus_components(network, system):
                     for i in range(N)]
     agent_clocks = [[k for k, (a, _) in enumerate(links) if a == i + 1] for i in range(N)]
     return cascade_components(system, agent_states, agent_clocks, order)
+
+
+def link_components(network, system):
+    """A finer cascade of an acyclic network's loop: one block per observer link and one per
+    follower, each with a single clock (for :mod:`synth.lifted`).
+
+    With every strongly connected component a single follower ``i``, the observer error of a
+    link ``(i, j)``, ``j != i``, obeys ``x̃̇ = A_o x̃ - L_θ z - B u_j``: its only inputs are the
+    sender's (earlier) states, so it is a block of its own with its own clock; what remains of
+    follower ``i``, ``(e_i, x̃_(i,i))`` with the self-link's clock, depends on those links and on
+    earlier followers.  Order: for each follower in dependency order, its incoming links, then
+    itself.  Returns the blocks (:func:`cascade_components`), or None when the follower graph
+    has a cycle or the structure does not hold.
+    """
+    order = scc_order(network)
+    if any(len(comp) > 1 for comp in order):
+        return None
+    N = network.N
+    links = sorted(link_weights(network))
+    states, clocks = [], []
+    for (i,) in order:
+        for k, (a, b) in enumerate(links):
+            if a == i + 1 and b != i + 1:
+                states.append(np.arange(2 * N + 2 * k, 2 * N + 2 * k + 2))
+                clocks.append([k])
+        k = links.index((i + 1, i + 1))
+        states.append(np.r_[np.arange(2 * i, 2 * i + 2),
+                            np.arange(2 * N + 2 * k, 2 * N + 2 * k + 2)])
+        clocks.append([k])
+    return cascade_components(system, states, clocks, [[b] for b in range(len(states))])

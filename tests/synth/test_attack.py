@@ -212,3 +212,29 @@ def test_cli_certify_bracket(capsys):
     code, _, err = run_cli(main, capsys, "certify", "thesis-fig-2.16-g1", "--theta", "10",
                            "--lambda", "0.7", "--cbar", "1.6", "--attack")
     assert code == 2 and "--max-tau-M" in err
+
+
+def test_lifted_network_certificate_is_below_the_attack(destabilising, default_loop):
+    """--method lifted on the default example (acyclic: one clock per block): at least the
+    issue's 0.15 s (measured 0.1598 s), and below the smallest destabilising τ_M found."""
+    from synth.lifted import certify_network_lifted
+
+    net, system = default_loop
+    cert = certify_network_lifted(net, *DEFAULT, 0.1, 0.01, max_tau=True)
+    assert cert.certified and cert.method == "lifted"
+    assert 0.15 <= cert.tau_M_max < destabilising.min_tau
+    assert len(cert.components) == 24 and all(r["clocks"] == 1 for r in cert.components)
+    # synchronous periodic sampling at the certified interval: stable (exact monodromy)
+    sync = Pattern(cert.tau_M_max, [np.array([0.0]) for _ in range(system.L)])
+    assert growth_rate(system, sync) < 0
+
+
+def test_lifted_refuses_a_cyclic_graph(capsys):
+    ring = Network.from_edges(3, [(1, 2), (2, 3), (3, 1)], [1], name="ring")
+    from synth.exceptions import InputError
+    from synth.lifted import certify_network_lifted
+    from synth.sampled import link_components
+
+    assert link_components(ring, consensus_loop(ring, 8, 0.8, 1, structure="full")) is None
+    with pytest.raises(InputError, match="ring: --method lifted needs an acyclic"):
+        certify_network_lifted(ring, 8, 0.8, 1, 0.05)

@@ -54,6 +54,7 @@ import scipy.linalg
 from .exceptions import InputError
 
 __all__ = ["Pattern", "AttackResult", "monodromy", "growth_rate", "attack", "FAMILIES", "bracket",
+           "attack_range",
            "ATTACK_STATE_LIMIT",
            "min_destabilising_tau", "pattern_schedule", "write_schedule_csv", "GRID"]
 
@@ -402,6 +403,18 @@ def attack(system, tau_M, tau_m=0.0, seed=0, time_limit=None, min_tau=False,
             system, pattern, tau_m, flow=search.flow)
     result.seconds = time.perf_counter() - start
     return result
+
+
+def attack_range(system, taus, tau_m=0.0, seed=0, families=FAMILIES, progress=None):
+    """:func:`attack` at every ``τ_M`` of ``taus`` (each above ``τ_m``): the worst growth rate
+    found as a function of the largest interval.  Returns the list of :class:`AttackResult`."""
+    taus = [float(t) for t in taus]
+    if not taus:
+        raise InputError("the range of tau_M is empty")
+    for t in taus:
+        _check_bounds(tau_m, t)
+    return [attack(system, t, tau_m, seed=seed, families=families, progress=progress)
+            for t in taus]
 
 
 def min_destabilising_tau(system, pattern, tau_m=0.0, rel_tol=1e-4, flow=None):

@@ -169,6 +169,12 @@ def get_parser():
                      help="largest sampling interval (default: the example's own)")
     att.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
                      help="smallest sampling interval (default: the example's own, else 0)")
+    att.add_argument("--range", nargs=2, type=_positive_float, default=None,
+                     metavar=("LO", "HI"),
+                     help="search at several tau_M from LO to HI (--points of them) and print "
+                     "the worst growth rate found at each")
+    att.add_argument("--points", type=_positive_int, default=5, metavar="N",
+                     help="tau_M values of --range (default 5)")
     att.add_argument("--min-tau", action="store_true",
                      help="also scale the best destabilising pattern down to the smallest "
                      "tau_M at which it still grows")
@@ -579,6 +585,8 @@ def _cmd_attack(args, out):
     network, graphs = _one_graph(args.graph)
     sampling = _sampling(args, graphs)
     system = consensus_loop(network, args.theta, args.lam, args.cbar, structure="full")
+    if args.range is not None:
+        return _attack_range(args, out, network, system, sampling)
     with progress_for(args, "synth attack", unit="schedule") as progress:
         result = attack(system, sampling.tau_M, sampling.tau_m, seed=args.seed,
                         time_limit=args.time_limit, min_tau=args.min_tau, progress=progress)
@@ -596,6 +604,41 @@ def _cmd_attack(args, out):
     return _write_attack(args, out, result, graph=network.name,
                          gains={"theta": args.theta, "lambda": args.lam, "cbar": args.cbar},
                          sampling=sampling.as_dict(), schedule=written)
+
+
+def _attack_range(args, out, network, system, sampling):
+    """``synth attack --range LO HI``: the worst growth rate found at each τ_M."""
+    import numpy as np
+
+    from .attack import attack_range
+    from .progress import progress_for
+
+    lo, hi = args.range
+    if not lo < hi:
+        raise InputError(f"--range needs LO < HI, got {lo:g} {hi:g}")
+    for flag, value in (("--min-tau", args.min_tau or None), ("--schedule", args.schedule),
+                        ("--decay", args.decay)):
+        if value is not None:
+            raise InputError(f"{flag} applies to one tau_M, not to --range")
+    taus = np.linspace(lo, hi, args.points) if args.points > 1 else np.array([hi])
+    with progress_for(args, "synth attack (range)", unit="schedule") as progress:
+        results = attack_range(system, taus, sampling.tau_m, seed=args.seed,
+                               progress=progress)
+    rows = [{"tau_M": r.tau_M, "growth_rate": r.growth_rate, "destabilising": r.destabilising,
+             "kind": r.pattern.kind} for r in results]
+    data = {"graph": network.name, "gains": {"theta": args.theta, "lambda": args.lam,
+                                             "cbar": args.cbar},
+            "tau_m": sampling.tau_m, "range": rows}
+    if args.json:
+        out.write(dumps_json(data) + "\n")
+        return 0
+    lines = [f"synth attack: {network.name}, theta = {args.theta:g}, lambda = {args.lam:g}, "
+             f"cbar = {args.cbar:g}; tau_m = {sampling.tau_m:g} s",
+             "  tau_M (s)   worst growth rate found (1/s)   schedule"]
+    lines += [f"  {r['tau_M']:<10.5g}  {r['growth_rate']:<+30.4g}  {r['kind']}"
+              + ("  DESTABILISING" if r["destabilising"] else "") for r in rows]
+    out.write("\n".join(lines) + "\n")
+    return 0
 
 
 def _write_attack(args, out, result, **about):

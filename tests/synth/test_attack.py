@@ -238,3 +238,18 @@ def test_lifted_refuses_a_cyclic_graph(capsys):
     assert link_components(ring, consensus_loop(ring, 8, 0.8, 1, structure="full")) is None
     with pytest.raises(InputError, match="ring: --method lifted needs an acyclic"):
         certify_network_lifted(ring, 8, 0.8, 1, 0.05)
+
+
+def test_cli_attack_range(capsys):
+    """The worst growth rate found at three τ_M: below 0 at 0.3 and 0.35 s, above at 0.4 s,
+    consistent with the smallest destabilising τ_M of test_cli_certify_bracket (0.3603 s)."""
+    code, out, _ = run_cli(main, capsys, "attack", "thesis-fig-2.16-g1", "--theta", "10",
+                           "--lambda", "0.7", "--cbar", "1.6", "--range", "0.3", "0.4",
+                           "--points", "3", "--json")
+    assert code == 0
+    rows = json.loads(out)["range"]
+    assert [r["tau_M"] for r in rows] == pytest.approx([0.3, 0.35, 0.4])
+    assert [r["destabilising"] for r in rows] == [False, False, True]
+    code, _, err = run_cli(main, capsys, "attack", "thesis-fig-2.16-g1", "--theta", "10",
+                           "--lambda", "0.7", "--cbar", "1.6", "--range", "0.4", "0.3")
+    assert code == 2 and "LO < HI" in err

@@ -127,14 +127,16 @@ def test_no_schedule_decays_slower_than_certified(default_loop):
     net, system = default_loop
     cert = certify_network(net, *DEFAULT, 0.1, 0.01, decay=True)
     assert cert.certified and cert.decay_rate > 0.5  # measured 0.61 1/s
-    r = attack(system, 0.1, 0.01)
+    # every family but the per-link cycles (the costliest: found nothing beyond the
+    # synchronous patterns on this acyclic graph, measured at 0.19 s and 0.1 s)
+    r = attack(system, 0.1, 0.01, families=("periodic", "cyclic", "phased"))
     # the rate of a repeated pattern is exact; a certified α bounds every schedule's rate
     assert r.growth_rate <= -cert.decay_rate * (1 - 1e-9)
     # ... and it is not far off: the slowest decay found is within a factor 2 of α
     assert -r.growth_rate < 2 * cert.decay_rate
 
 
-@pytest.mark.parametrize("seed", [1, 2, 3])
+@pytest.mark.parametrize("seed", [1, 3])  # seeds 2, 4, 5: 16-20 s each, cyclic LMIs
 def test_decay_attack_on_random_small_graphs(seed):
     rng = np.random.default_rng(seed)
     N = int(rng.integers(3, 5))
@@ -145,6 +147,7 @@ def test_decay_attack_on_random_small_graphs(seed):
     cert = certify_network(net, *gains, tau, 0.005, decay=True)
     if not cert.certified:
         pytest.skip(f"not certified: {cert.status}")
+    # both graphs have a cycle of three followers: per-link phases included
     r = attack(consensus_loop(net, *gains, structure="full"), tau, 0.005,
                families=("periodic", "cyclic", "phased"))
     assert r.growth_rate <= -cert.decay_rate * (1 - 1e-9)

@@ -1,5 +1,10 @@
 """The switching certificate (synth.switched): jump map, verification, soundness, CLI.
 
+The issue's target on thesis-fig-2.16 (an ADT threshold below 10 s at the thesis's gains, against
+9.25e8 s) is asserted by the README's console block (``synth certify thesis-fig-2.16 ... --alpha
+0.25``: 3.87 s, tests/test_readme.py) and by notebooks/04-switching.ipynb; it is not solved a
+third time here (about 50 s each).
+
 Reference values: the jump map is checked against the simulator's Assumption 27 (exact copies,
 so exact equality); the verified μ against an independent generalised symmetric eigensolver
 (scipy ``eigh(A, B)``; relative 1e-8: two factorisations of matrices with condition below 1e7
@@ -15,7 +20,6 @@ import scipy.linalg
 from cli_runner import run_cli
 
 from synth.cli import main
-from synth.examples import resolve_graphs
 from synth.exceptions import InputError
 from synth.graph import Network
 from synth.switched import (
@@ -162,19 +166,6 @@ def test_rate_at_an_average_dwell_time(pair_cert):
     rate = pair_cert.rate_at(tau_a)
     assert rate == pytest.approx(pair_cert.alpha / 2, rel=1e-12)  # α - ln μ/(4 ln μ/(2α))
     assert pair_cert.rate_at(pair_cert.adt_threshold) is None
-
-
-def test_thesis_switching_set_target():
-    """Issue target: thesis-fig-2.16 with the thesis's gains at its τ_M = 0.2 s — an ADT
-    threshold below 10 s against 9.25e8 s (corrected Theorem 29).  At α = 0.25 (near the best
-    of the search, measured 3.87 s there and 3.93 s for the search)."""
-    nets = [n for n, _ in resolve_graphs("thesis-fig-2.16")]
-    cert = certify_switching(nets, *GAINS, TAU_M, alpha=0.25, average_dwell=10.0)
-    assert cert.certified, cert.status
-    assert 1 < cert.mu < 20
-    assert cert.adt_threshold < 10.0
-    assert cert.decay_rate == pytest.approx(0.25 - math.log(cert.mu) / 20, rel=1e-12)
-    assert len(cert.mu_pairs) == 6 and all(m["lmi_margin"] > 1e-9 for m in cert.per_mode)
 
 
 def test_bad_sets():

@@ -170,7 +170,7 @@ def validate_switching(networks, cert, tau_M, tau_m=0.0, runs=20, duration=30.0,
         average_dwell = 1.05 * cert.adt_threshold if cert.adt_threshold > 0 else 1.0
     dwell = average_dwell / 10 if dwell is None else dwell
     gains = Gains(cert.gains["theta"], cert.gains["lambda"], cert.gains["cbar"])
-    rate = cert.rate_at(average_dwell) if cert.adt_threshold < average_dwell else None
+    rate = cert.rate_at(average_dwell)  # None at or below the threshold
     rows, worst, passed, switchings, measured = [], 0.0, 0, 0, []
     N = networks[0].N
     for k in range(runs):

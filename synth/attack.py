@@ -222,8 +222,7 @@ class _Search:
         self.evaluations = 0
         self.best = (-math.inf, None)
         self.by_kind = {}
-        L = system.L
-        self.L = L
+        self.L = system.L
 
     def out_of_time(self):
         return self.deadline is not None and time.perf_counter() > self.deadline

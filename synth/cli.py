@@ -565,12 +565,9 @@ def _cmd_certify_loop(args, out):
     certified = any(r.get("certified") for r in rows)
     data = {"loop": loop.as_dict(), "tau_m": tau_m, "tau_M": tau_M, "methods": rows,
             "certified": certified}
-    if args.json:
-        out.write(dumps_json(data) + "\n")
-    else:
-        from .report import format_loop_certificates
+    from .report import format_loop_certificates
 
-        out.write(format_loop_certificates(data) + "\n")
+    _emit(args, out, data, format_loop_certificates)
     return 0 if certified else 3
 
 
@@ -629,15 +626,9 @@ def _attack_range(args, out, network, system, sampling):
     data = {"graph": network.name, "gains": {"theta": args.theta, "lambda": args.lam,
                                              "cbar": args.cbar},
             "tau_m": sampling.tau_m, "range": rows}
-    if args.json:
-        out.write(dumps_json(data) + "\n")
-        return 0
-    lines = [f"synth attack: {network.name}, theta = {args.theta:g}, lambda = {args.lam:g}, "
-             f"cbar = {args.cbar:g}; tau_m = {sampling.tau_m:g} s",
-             "  tau_M (s)   worst growth rate found (1/s)   schedule"]
-    lines += [f"  {r['tau_M']:<10.5g}  {r['growth_rate']:<+30.4g}  {r['kind']}"
-              + ("  DESTABILISING" if r["destabilising"] else "") for r in rows]
-    out.write("\n".join(lines) + "\n")
+    from .report import format_attack_range
+
+    _emit(args, out, data, format_attack_range)
     return 0
 
 
@@ -648,13 +639,15 @@ def _write_attack(args, out, result, **about):
     data = result.as_dict()
     data.pop("seconds")
     data.update(about, decay=args.decay, decay_refuted=refuted)
-    if args.json:
-        out.write(dumps_json(data) + "\n")
-    else:
-        from .report import format_attack
+    from .report import format_attack
 
-        out.write(format_attack(data) + "\n")
+    _emit(args, out, data, format_attack)
     return 3 if refuted else 0
+
+
+def _emit(args, out, data, formatter):
+    """Write ``data`` as one JSON object (``--json``) or as ``formatter(data)``'s text."""
+    out.write((dumps_json(data) if args.json else formatter(data)) + "\n")
 
 
 def _cmd_attack_loop(args, out):

@@ -98,7 +98,8 @@ def _balanced(system):
 
 def lifted_data(system, tau_M, tau_m=0.0, cells=CELLS):
     """The vertices ``(h̄, L, c)`` of every cell (see the module docstring), as arrays
-    ``(hbar (2K,), L (2K, n, n), c (2K,))``.
+    ``(hbar (2K,), L (2K, n, n), c (2K,))``, in the coordinates balanced by ``D_ξ =
+    diag(d_ξ)`` (:func:`_balanced`), and ``d_ξ`` (the fourth item).
 
     The remainder uses ``||G''(h)|| <= ||J_ξ M|| ||M||² sup_{s <= h} ||e^{Ms}|| / 3``; the
     supremum is bounded on a grid of step ``δ`` by ``max_j ||e^{M s_j}|| e^{||M|| δ}``
@@ -107,7 +108,7 @@ def lifted_data(system, tau_M, tau_m=0.0, cells=CELLS):
     if len(system.clocks) != 1:
         raise InputError(f"the lifted certificate needs one sampling clock, the system has "
                          f"{len(system.clocks)}")
-    M, _ = _balanced(system)
+    M, d = _balanced(system)
     n = system.n
     Jx = np.eye(M.shape[0])[:n]
     normM = float(np.linalg.norm(M, 2))
@@ -136,7 +137,7 @@ def lifted_data(system, tau_M, tau_m=0.0, cells=CELLS):
             hbar.append(b)
             Ls.append(L)
             cs.append(r * (2 + 2 * b * np.linalg.norm(L, 2) + b * r))
-    return np.array(hbar), np.array(Ls), np.array(cs)
+    return np.array(hbar), np.array(Ls), np.array(cs), d[:n]
 
 
 def _vertex_matrix(P, lam_max, hbar, L, c):
@@ -146,11 +147,10 @@ def _vertex_matrix(P, lam_max, hbar, L, c):
 def verify_lifted(system, P, tau_M, tau_m=0.0, cells=CELLS, rows=None):
     """Re-verify ``P`` in numpy from the definitions: ``(ok, relative margin, decay rate)``
     (margin ``m / λ_max(P)`` of the module docstring; decay rate ``m / (2 λ_max(P))``)."""
-    hbar, Ls, cs = rows if rows is not None else lifted_data(system, tau_M, tau_m, cells)
+    hbar, Ls, cs, dx = rows if rows is not None else lifted_data(system, tau_M, tau_m, cells)
     P = np.asarray(P, dtype=float)
     if P.shape != (system.n, system.n) or not np.all(np.isfinite(P)):
         return False, None, None
-    dx = _balanced(system)[1][:system.n]
     P = (P + P.T) / 2 * np.outer(dx, dx)  # the balanced coordinates of the vertex data
     eig = np.linalg.eigvalsh(P)
     if eig[0] <= 0:
@@ -198,7 +198,7 @@ def certify_lifted(system, tau_M, tau_m=0.0, cells=CELLS):
         raise InputError(f"need 0 <= tau_m < tau_M, got tau_m = {tau_m!r}, tau_M = {tau_M!r}")
     start = time.perf_counter()
     rows = lifted_data(system, tau_M, tau_m, cells)
-    hbar, Ls, cs = rows
+    hbar, Ls, cs, dx = rows
     n = system.n
     idx, scale, basis = _svec_basis(n)
     d = len(idx)
@@ -237,7 +237,6 @@ def certify_lifted(system, tau_M, tau_m=0.0, cells=CELLS):
         return Certificate(False, "lifted", tau_M, tau_m, 0.0, None,
                            f"not certified: solver status {status!r}", seconds)
     x = np.asarray(sol.x, dtype=float)
-    dx = _balanced(system)[1][:n]
     P = sum(x[m] * basis[m] for m in range(d)) / np.outer(dx, dx)  # back from D_ξ-balanced
     ok, margin, rate = verify_lifted(system, P, tau_M, tau_m, cells, rows)
     seconds = time.perf_counter() - start

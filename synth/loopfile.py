@@ -163,21 +163,17 @@ def closed_loop_hurwitz(loop):
 #: The methods ``--loop`` runs: those of :mod:`synth.certify` and the lifted certificate
 #: (:mod:`synth.lifted`).
 LOOP_METHODS = (*METHODS, "lifted")
+#: The methods that certify intervals in ``[τ_m, τ_M]`` of a single clock.
+INTERVAL_METHODS = ("clock", "lifted")
 
 
 def applicability(loop, method, tau_m):
     """``(applies, reason)`` for one method of :data:`LOOP_METHODS` on ``loop``."""
     if method not in LOOP_METHODS:
         return False, f"unknown method {method!r}"
-    if method == "lifted":
+    if method in INTERVAL_METHODS:
         if loop.clocks != 1:
-            return False, f"the lifted certificate needs one clock (this loop has {loop.clocks})"
-        if not closed_loop_hurwitz(loop) and tau_m <= 0:
-            return False, ("A + BK is not Hurwitz: an interval certificate needs tau_m > 0")
-        return True, ""
-    if method == "clock":
-        if loop.clocks != 1:
-            return False, f"the clock method needs one clock (this loop has {loop.clocks})"
+            return False, f"the {method} method needs one clock (this loop has {loop.clocks})"
         if not closed_loop_hurwitz(loop) and tau_m <= 0:
             return False, ("A + BK is not Hurwitz: an interval certificate needs tau_m > 0")
         return True, ""

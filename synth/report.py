@@ -372,7 +372,7 @@ def format_switching_certificate(cert, sampling_line):
         lines.append(f"  average dwell time threshold tau_a* = ln(mu) / (2 alpha) = "
                      f"{cert.adt_threshold:.4g} s; dwell time threshold tau_d* = "
                      f"{cert.dwell_threshold:.4g} s")
-        if cert.mu <= 1 + 2 * cert.mu_rounding:
+        if cert.common_up_to_rounding:
             lines.append(f"  common functional (arbitrary switching): up to rounding only — mu - 1 "
                          f"= {cert.mu - 1:.2g} is the verification's allowance for rounding, "
                          "so a dwell time is still required, however short")
@@ -438,4 +438,15 @@ def format_loop_certificates(d):
             line += ("; largest certified tau_M: none" if best is None
                      else f"; largest certified tau_M: {best:.5g} s")
         lines.append(line)
+    return "\n".join(lines)
+
+
+def format_attack_range(d):
+    """The text report of ``synth attack --range`` (the dict of its ``--json``)."""
+    g = d["gains"]
+    lines = [f"synth attack: {d['graph']}, theta = {g['theta']:g}, lambda = {g['lambda']:g}, "
+             f"cbar = {g['cbar']:g}; tau_m = {d['tau_m']:g} s",
+             "  tau_M (s)   worst growth rate found (1/s)   schedule"]
+    lines += [f"  {r['tau_M']:<10.5g}  {r['growth_rate']:<+30.4g}  {r['kind']}"
+              + ("  DESTABILISING" if r["destabilising"] else "") for r in d["range"]]
     return "\n".join(lines)

@@ -114,6 +114,7 @@ class SwitchingSet:
     cbar: float
     systems: list = field(repr=False)
     links: list = field(repr=False)
+    _jumps: dict = field(default_factory=dict, repr=False)
 
     @property
     def N(self):
@@ -129,7 +130,10 @@ class SwitchingSet:
         return [(p, q) for p in range(M) for q in range(M) if p != q]
 
     def jump(self, p, q):
-        return jump_map(self.links[p], self.links[q], self.N)
+        """``J_pq`` (:func:`jump_map`), built once per pair: every verification uses it."""
+        if (p, q) not in self._jumps:
+            self._jumps[(p, q)] = jump_map(self.links[p], self.links[q], self.N)
+        return self._jumps[(p, q)]
 
 
 def switching_set(networks, theta, lam, cbar):
@@ -422,12 +426,14 @@ class SwitchingCertificate:
         The verified jump bound, max over the ordered pairs of modes.
     mu_pairs : dict
         ``{"g1 -> g2": μ_pq}``.
-    adt_threshold, dwell_threshold : float or None
-        ``τ_a^* = τ_d^* = ln μ / (2α)`` (0 for a common functional).
+    adt_threshold : float or None
+        ``τ_a^* = ln μ / (2α)`` (0 for a common functional); :attr:`dwell_threshold` is the
+        same number.
     common : bool
-        ``μ <= 1``: one functional for every switching signal.  A ``μ`` within
-        ``mu_rounding`` of 1 (every ``μ_pq`` is inflated by :data:`MU_ROUNDING`; e.g. two graphs
-        with the same links) is reported with ``common`` False and a tiny threshold.
+        ``μ <= 1``: one functional for every switching signal.  A ``μ`` within the rounding
+        allowance of 1 (every ``μ_pq`` is inflated by :data:`MU_ROUNDING`; e.g. two graphs with
+        the same links) is reported with ``common`` False and a tiny threshold
+        (:attr:`common_up_to_rounding`).
     kappa : float or None
         ``max λ_max(P_p) / min λ_min(P_p)``: the transient factor of the state bound.
     per_mode : list of dict
@@ -456,7 +462,6 @@ class SwitchingCertificate:
     mu: float | None = None
     mu_pairs: dict = field(default_factory=dict)
     adt_threshold: float | None = None
-    dwell_threshold: float | None = None
     common: bool = False
     kappa: float | None = None
     per_mode: list = field(default_factory=list)
@@ -470,7 +475,17 @@ class SwitchingCertificate:
     P: list = field(default_factory=list, repr=False)
     W: list = field(default_factory=list, repr=False)
     jumps: dict = field(default_factory=dict, repr=False)
-    mu_rounding: float = MU_ROUNDING
+
+    @property
+    def dwell_threshold(self):
+        """``τ_d^* = τ_a^*``: one rate for every mode (module docstring)."""
+        return self.adt_threshold
+
+    @property
+    def common_up_to_rounding(self):
+        """``μ`` above 1 by no more than the verification's rounding allowance (e.g. two graphs
+        with the same links): a functional that is common in exact arithmetic."""
+        return self.mu is not None and 1.0 < self.mu <= (1 + MU_ROUNDING) ** 2
 
     def rate_at(self, tau_a):
         """The certified state decay rate ``α - ln μ / (2τ_a)`` of this certificate (None
@@ -573,7 +588,7 @@ def certify_switching(networks, theta, lam, cbar, tau_M, alpha=None, average_dwe
     pairs = {f"{sset.names[p]} -> {sset.names[q]}": v for (p, q), v in check.mu_pairs.items()}
     return SwitchingCertificate(
         True, "certified", alpha=best.alpha, mu=best.mu, mu_pairs=pairs,
-        adt_threshold=best.threshold, dwell_threshold=best.threshold, common=best.mu <= 1.0,
+        adt_threshold=best.threshold, common=best.mu <= 1.0,
         kappa=check.kappa, per_mode=per_mode,
         decay_rate=None if decay is None else decay[0],
         decay_alpha=None if decay is None else decay[1].alpha,

@@ -1,12 +1,17 @@
 """Command-line interface ``proofs-check``.
 
-``proofs-check [--only REF] [--json] [--evidence DIR] [--examples N] [--quiet]``
+``proofs-check [--only REF] [--json] [--evidence DIR] [--examples N] [--write-verdicts [FILE]]
+[--quiet]``
 
 Runs the machine checks of the thesis's proofs (all, or those whose id or thesis reference
 matches REF, e.g. ``--only "(A.45)"`` or ``--only "Theorem 29"``) and prints a table: check id,
 thesis references, kind, status, worst ratio or residual, a one-line detail; then the errata
-the failing checks point to.  Exit status 0 when every check is verified or its failure is
-explained by a registered erratum; 1 otherwise; 2 for bad arguments (including an evidence
+the failing checks point to; then, on a full run, each theorem's verdict computed from the
+checks (:mod:`proofs_check.verdicts`), compared with the table ``synth`` reads
+(``--write-verdicts`` regenerates it).  Exit status 0 when every check is verified or its
+refutation is explained by a registered erratum that lists it as evidence, and the verdict
+table is current; 1 otherwise (an undecided check is never explained); 2 for bad arguments
+(including an evidence
 folder that cannot be created or written, refused before any check runs); 130 / 143 after
 SIGINT / SIGTERM.  While the checks run, a progress line (the current check's id) is drawn on
 standard error when it is a terminal, unless ``--quiet``.
@@ -19,11 +24,13 @@ import math
 import sys
 
 from synth.cliutil import Parser, add_quiet, positive_int, run_main
-from synth.exceptions import EXIT_INPUT
+from synth.exceptions import EXIT_INPUT, InputError
 from synth.fileio import dumps_json
 from synth.progress import progress_for
 
-__all__ = ["get_parser", "main", "summarize"]
+from .registry import REFUTED, VERIFIED
+
+__all__ = ["get_parser", "main", "summarize", "explained"]
 
 
 _Parser = Parser
@@ -41,17 +48,29 @@ def get_parser():
     parser.add_argument("--examples", type=_count, default=200,
                         help="random instances per property-based check (default 200)")
     parser.add_argument("--seed", type=int, default=20201201, help="base seed")
+    parser.add_argument("--write-verdicts", metavar="FILE", nargs="?", const="",
+                        help="write the theorems' verdicts, computed from the checks, to FILE "
+                        "(default: the table synth reads, synth/data/verdicts.json)")
     add_quiet(parser)
     return parser
 
 
+def explained(check, known):
+    """Whether a refuted ``check`` is explained: its erratum is registered and lists the check
+    in its evidence.  An undecided check is never explained."""
+    erratum = known.get(check.result.erratum) if check.result.erratum else None
+    return (check.result.status == REFUTED and erratum is not None
+            and check.id in erratum.evidence)
+
+
 def summarize(checks):
-    """``(ok, unexplained)``: whether every check passed or is explained by an erratum."""
+    """``(ok, unexplained)``: whether every check is verified or explained (see
+    :func:`explained`); ``unexplained`` lists the others (refuted or undecided)."""
     from .errata import errata_by_id
 
     known = errata_by_id()
-    unexplained = [c for c in checks if c.result.status != "verified"
-                   and c.result.erratum not in known]
+    unexplained = [c for c in checks if c.result.status != VERIFIED
+                   and not explained(c, known)]
     return not unexplained, unexplained
 
 
@@ -82,6 +101,10 @@ def _run(args, out):
     from .registry import run_checks, select
 
     selected = select(args.only)
+    if args.write_verdicts is not None and args.only is not None:
+        print("proofs-check: error: --write-verdicts needs every check: drop --only",
+              file=sys.stderr)
+        return EXIT_INPUT
     if not selected:
         print(f"proofs-check: error: no check matches {args.only!r}", file=sys.stderr)
         return EXIT_INPUT
@@ -91,6 +114,8 @@ def _run(args, out):
     with progress_for(args, "proofs-check", total=len(selected), unit="check") as progress:
         checks = run_checks(args.only, ctx, progress=progress)
     ok, unexplained = summarize(checks)
+    verdicts, stale = _verdicts(args, checks)
+    ok = ok and not stale
     known = errata_by_id()
     cited = {c.result.erratum for c in checks if c.result.erratum}
     cons = consequences(ctx)
@@ -102,10 +127,53 @@ def _run(args, out):
         entries = [c.as_dict() for c in checks]
         for entry in entries:
             entry["value"] = _json_value(entry["value"])
-        print(dumps_json({"checks": entries, "errata": errata, "ok": ok}), file=out)
+        print(dumps_json({"checks": entries, "errata": errata, "verdicts": verdicts,
+                          "stale_verdicts": [" / ".join(p) for p in stale], "ok": ok}),
+              file=out)
     else:
         _table(checks, errata, unexplained, out)
+        _verdict_lines(verdicts, stale, out)
     return 0 if ok else 1
+
+
+def _verdicts(args, checks):
+    """The theorems' verdicts computed from ``checks`` (None when only some checks ran) and
+    the pairs where the table synth reads differs; writes the table when asked."""
+    from .verdicts import compute_verdicts, stale_verdicts, write_verdicts
+
+    if args.only is not None:
+        return None, []
+    verdicts = compute_verdicts(checks)
+    if args.write_verdicts is not None:
+        try:
+            path = write_verdicts(verdicts, args.write_verdicts or None)
+        except OSError as exc:
+            raise InputError(f"{args.write_verdicts or 'the verdict table'}: cannot write "
+                             f"({exc.strerror or exc})") from None
+        print(f"proofs-check: verdicts written to {path}", file=sys.stderr)
+        if not args.write_verdicts:
+            from synth.guarantees import _read_table
+
+            _read_table.cache_clear()
+    return verdicts, stale_verdicts(verdicts)
+
+
+def _verdict_lines(verdicts, stale, out):
+    """The verdict of each theorem, printed by the formatter synth uses."""
+    if verdicts is None:
+        return
+    from synth.guarantees import Guarantee, Status, verdict_line
+
+    print("\nTheorems (verdicts computed from the checks above):", file=out)
+    for theorem, per_set in verdicts.items():
+        for formulas, v in per_set.items():
+            g = Guarantee(theorem, formulas, Status(v["status"]), v["reason"],
+                          tuple(v["errata"]), tuple(v["conditions"]))
+            print("  " + verdict_line(g), file=out)
+    if stale:
+        print("\nSTALE: the verdict table synth reads differs for "
+              + ", ".join(" / ".join(p) for p in stale)
+              + "; regenerate it with proofs-check --write-verdicts", file=out)
 
 
 def _table(checks, errata, unexplained, out):

@@ -490,3 +490,160 @@ def _sqrt_derivative(ctx):
                        "at V = 0 the upper Dini derivative of sqrt(V) is ||eta'||_M, which the "
                        "same Cauchy-Schwarz bounds of Step 4 dominate; the comparison lemma "
                        "holds with Dini derivatives (a technicality the thesis skips)", 0.0)
+
+
+# ------------------------------------------------------------------- the corrected statements
+# Each erratum's corrected statement is decided here, and tied to the formula `synth` evaluates
+# for it (``synth.formulas.CORRECTED``): the formula is evaluated in floating point at rational
+# points and compared with the exact expression, to a relative 1e-12 (a handful of floating-point
+# operations on numbers of order 1: the rounding is below 1e-15).
+FORMULA_AGREEMENT = 1e-12
+_POINTS = ({"k2_bar": sp.Rational(3, 2), "k6": sp.Rational(5, 7), "lam": sp.Rational(1, 3),
+            "theta": sp.Rational(7, 3), "delta0": sp.Rational(1, 16), "l1": sp.Rational(2, 9),
+            "k3": sp.Rational(9, 4), "beta": sp.Rational(11, 5)},
+           {"k2_bar": sp.Rational(1, 5), "k6": sp.Integer(4), "lam": sp.Rational(5, 2),
+            "theta": sp.Integer(9), "delta0": sp.Integer(2), "l1": sp.Rational(3, 2),
+            "k3": sp.Rational(1, 32), "beta": sp.Rational(1, 7)})
+
+
+def _formula_disagreement(quantity, expr, symbols):
+    """Largest relative gap between ``synth``'s corrected formula for ``quantity`` and ``expr``.
+
+    ``symbols`` maps the formula's input names onto the sympy symbols of ``expr``.
+    """
+    from synth.formulas import get_formula_set
+
+    formula = get_formula_set("corrected")[quantity]
+    worst = 0.0
+    for point in _POINTS:
+        exact = float(expr.subs({symbols[name]: point[name] for name in formula.inputs}))
+        value = formula({name: float(point[name]) for name in formula.inputs})
+        worst = max(worst, abs(value - exact) / max(abs(exact), 1e-300))
+    return worst
+
+
+def _corrected_verdict(ok, gap, what):
+    if ok is True and gap <= FORMULA_AGREEMENT:
+        return CheckResult(VERIFIED, f"{what}; synth's corrected formula agrees "
+                           f"(relative gap {gap:.1e})", gap)
+    if ok is False or gap > FORMULA_AGREEMENT:
+        return CheckResult(REFUTED, f"{what}: " + ("the corrected statement is false"
+                                                   if ok is False else
+                                                   f"synth's corrected formula differs by "
+                                                   f"{gap:.3g}"), gap)
+    return CheckResult(UNDECIDED, f"{what}: sympy could not decide")
+
+
+@check("A.39-corrected", ("(A.39)", "(A.42)", "Lemma 16"), "symbolic")
+def _A39_corrected(ctx):
+    """E-A.39: c = k3 θ² matches Step 5's delay term to (2.1), and b/c = 1/(4θk3) as (A.42)."""
+    eps, th, k3, Y = sp.symbols("epsilon theta k3 Y", positive=True)
+    c = k3 * th**2
+    delay_term = k3 * eps**sp.Rational(3, 2) * th**4 * Y
+    ok = is_zero(c * eps**sp.Rational(3, 2) * th**2 * Y - delay_term)
+    ok = ok if ok is not True else is_zero(th / 4 / c - 1 / (4 * th * k3))
+    gap = _formula_disagreement("lemma16_c", c, {"k3": k3, "theta": th})
+    return _corrected_verdict(ok, gap, "c v2^2 = k3 eps^(3/2) theta^4 sqrt(V_o) with c = k3 "
+                              "theta^2, and b/c = 1/(4 theta k3)")
+
+
+@check("A-step5-k-corrected", ("Step 5 of Appendix A", "(A.36)", "(A.40)", "(A.52)"),
+       "symbolic")
+def _k_corrected(ctx):
+    """E-step5-k: k̄2 εθδ0 + k6 ε^{3/2}θδ0 = (k̄2 + √ε k6) εθδ0 <= 2 max(k̄2, k6) εθδ0 (ε <= 1),
+    so k/σ = 8 (k̄2 + √ε k6) δ0 and β = 8 (k̄2 + √ε k6)/l1."""
+    lam, th, d0, k2b, k6, l1 = sp.symbols("lambda theta delta0 k2_bar k6 l1", positive=True)
+    eps = lam / th
+    terms = k2b * eps * th * d0 + k6 * eps**sp.Rational(3, 2) * th * d0
+    k = (k2b + sp.sqrt(eps) * k6) * eps * th * d0
+    ok = is_zero(terms - k)
+    # k <= 2 max(k2_bar, k6) eps theta delta0 when eps <= 1: with sqrt(eps) = 1/(1 + v) and
+    # the larger constant written as the smaller plus w >= 0, 2 max - (k2_bar + sqrt(eps) k6)
+    # is a polynomial fraction in (k, v, w) >= 0 with non-negative coefficients in both cases
+    small, v, w = sp.symbols("s v w", nonnegative=True)
+    root_eps = 1 / (1 + v)
+    cases = (2 * (small + w) - ((small + w) + root_eps * small),      # k2_bar = k6 + w
+             2 * (small + w) - (small + root_eps * (small + w)))      # k6 = k2_bar + w
+    ok = ok if ok is not True else all(_nonnegative_polynomial(c, small, v, w) for c in cases)
+    beta = sp.simplify(k / (lam / 8) / d0 / l1)      # k/sigma = beta delta0, sigma = lambda/8
+    names = {"k2_bar": k2b, "k6": k6, "lam": lam, "theta": th, "delta0": d0, "l1": l1}
+    gap = max(_formula_disagreement("lemma16_k", k, names),
+              _formula_disagreement("beta", beta, names))
+    return _corrected_verdict(ok, gap, "k = (k2_bar + sqrt(eps) k6) eps theta delta0 and beta = "
+                              "8 (k2_bar + sqrt(eps) k6) / l1")
+
+
+def _nonnegative_polynomial(expr, *variables):
+    """True when ``expr`` is a fraction of polynomials in ``variables >= 0`` whose numerator has
+    non-negative and denominator positive coefficients (so ``expr >= 0``); None otherwise."""
+    num, den = sp.fraction(sp.factor(sp.together(expr)))
+    parts = [sp.Poly(sp.expand(p), *variables) for p in (num, den)]
+    if all(c >= 0 for c in parts[0].coeffs()) and all(c > 0 for c in parts[1].coeffs()):
+        return True
+    return None
+
+
+@check("A.45-corrected", ("(A.45)", "(A.46)", "(2.23)"), "symbolic")
+def _A45_corrected(ctx):
+    """E-A.45: ‖Γ_λ e‖² >= min(λ, λ²)² ‖e‖² for every λ > 0 (Γ_λ = diag(λ², λ)), hence
+    √(ē^T Q ē) >= min(λ, λ²) √λmin(Q) ‖e‖."""
+    u = sp.Symbol("u", nonnegative=True)
+    er, ev = sp.symbols("e_r e_v", real=True)
+    ok = True
+    # lambda <= 1 (lambda = 1/(1+u), min = lambda^2) and lambda >= 1 (lambda = 1+u, min = lambda)
+    for lam, low in ((1 / (1 + u), (1 / (1 + u))**2), (1 + u, 1 + u)):
+        gap = lam**4 * er**2 + lam**2 * ev**2 - low**2 * (er**2 + ev**2)
+        # the gap is a combination of er^2 and ev^2: each coefficient must be >= 0
+        coeffs = sp.Poly(sp.expand(gap * (1 + u)**4), er, ev).as_dict()
+        ok = ok and all(_nonnegative_polynomial(c / (1 + u)**4, u) is True
+                        for c in coeffs.values())
+    lam_s, l1 = sp.symbols("lambda l1", positive=True)
+    gap = _formula_disagreement("l1_lambda", sp.Min(lam_s, lam_s**2) * l1,
+                                {"lam": lam_s, "l1": l1})
+    return _corrected_verdict(bool(ok) or None, gap, "||Gamma_lambda e|| >= min(lambda, "
+                              "lambda^2) ||e|| for every lambda > 0 (both regimes decided)")
+
+
+@check("A.47-corrected", ("(A.47)", "(A.48)", "(A.49)"), "symbolic")
+def _A47_corrected(ctx):
+    """E-A.47: ‖Δ_θ x̃‖² >= min(1, 1/θ)² ‖x̃‖² for every θ > 0 (Δ_θ = diag(1, 1/θ))."""
+    u = sp.Symbol("u", nonnegative=True)
+    xr, xv = sp.symbols("x_r x_v", real=True)
+    ok = True
+    for th, low in ((1 / (1 + u), sp.Integer(1)), (1 + u, 1 / (1 + u))):
+        gap = xr**2 + xv**2 / th**2 - low**2 * (xr**2 + xv**2)
+        coeffs = sp.Poly(sp.expand(gap * (1 + u)**2), xr, xv).as_dict()
+        ok = ok and all(_nonnegative_polynomial(c / (1 + u)**2, u) is True
+                        for c in coeffs.values())
+    return _corrected_verdict(bool(ok) or None, 0.0, "||Delta_theta x~|| >= min(1, 1/theta) "
+                              "||x~|| for every theta > 0 (both regimes decided)")
+
+
+@check("T24-conclusion-corrected", ("Theorem 24", "(2.23)", "(A.50)", "(A.52)"), "symbolic")
+def _conclusion_corrected(ctx):
+    """With E-A.45 and E-step5-k, (A.44) gives Σ‖e_i‖ <= (ᾱ e^{-λt/8} + k/σ)/(min(λ, λ²) l1):
+    the decay rate λ/8 and the ultimate bound β δ0/(λ min(1, λ)) that ``synth`` prints."""
+    lam, th, d0, k2b, k6, l1, abar, t = sp.symbols(
+        "lambda theta delta0 k2_bar k6 l1 alphabar t", positive=True)
+    eps = lam / th
+    k = (k2b + sp.sqrt(eps) * k6) * eps * th * d0
+    sigma = lam / 8
+    beta = 8 * (k2b + sp.sqrt(eps) * k6) / l1
+    bound = (abar * sp.exp(-sigma * t) + k / sigma) / (sp.Min(lam, lam**2) * l1)
+    ultimate = sp.limit(bound, t, sp.oo)
+    ok = True
+    for regime in (sp.Rational(1, 3), sp.Integer(3)):   # lambda < 1 and lambda > 1
+        ok = ok and is_zero((ultimate - beta * d0 / (lam * sp.Min(1, lam))).subs(lam, regime))
+    beta_s = sp.Symbol("beta", positive=True)
+    gap = _formula_disagreement("ultimate_bound", beta_s * d0 / (lam * sp.Min(1, lam)),
+                                {"beta": beta_s, "delta0": d0, "lam": lam})
+    # and on the default example: synth's corrected Theorem 24 prints exactly this bound
+    thm = ctx.theorem24("corrected")
+    v = thm.values
+    printed = float((beta * d0 / (lam * sp.Min(1, lam))).subs(
+        {k2b: v["k2_bar"], k6: v["k6"], lam: v["lam"], th: v["theta"], d0: v["delta0"],
+         l1: v["l1"]}))
+    gap = max(gap, abs(v["ultimate_bound"] - printed) / max(abs(printed), 1e-300))
+    return _corrected_verdict(ok, gap, "sum ||e_i|| <= (alpha_bar e^(-lambda t/8) + k/sigma) / "
+                              "(min(lambda, lambda^2) l1) -> beta delta0 / (lambda min(1, "
+                              "lambda)), decay rate lambda/8")

@@ -323,11 +323,12 @@ def check_assumption_40(initial_positions, leader_position, formation_offsets, R
     return status
 
 
-def theorem42_status(formulas="thesis"):
+def theorem42_status(formulas="corrected"):
     """The status of Theorem 42 (collision-free practical formation tracking under (3.15)).
 
-    Not established under either formula set: the proof in Appendix D does not follow
-    (erratum E-D.11); only simulations support collision avoidance.
+    Not established under either formula set (read from the verdicts the proof checker
+    computes, :mod:`synth.guarantees`): even with every other step corrected, the proof in
+    Appendix D does not follow (erratum E-D.11); only simulations support collision avoidance.
 
     Returns
     -------

@@ -119,11 +119,12 @@ def _matrix_lines(result):
 
 
 def _established_line(result):
+    """The verdict of the checked proof (:func:`synth.guarantees.verdict_line`)."""
+    from .guarantees import verdict_line
+
     g = result.established
-    if g.established:
-        return f"  {g.theorem}: established by the checked proof ({g.reason})"
-    return (f"  {g.theorem}: NOT ESTABLISHED with formula set '{result.formulas}' — {g.reason} "
-            f"[{', '.join(g.errata)}]; the numbers above are printed for comparison only")
+    tail = "" if g.established else "; the numbers above are printed for comparison only"
+    return "  " + verdict_line(g) + tail
 
 
 def _difference_lines(result):

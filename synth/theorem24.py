@@ -167,7 +167,7 @@ class Theorem24Result:
         """Whether the checked proof establishes (2.23) with this formula set (guarantees)."""
         from .guarantees import guarantee
 
-        return guarantee("Theorem 24", self.formulas, self.gains["lambda"])
+        return guarantee("Theorem 24", self.formulas)
 
     def formula_differences(self, other="thesis"):
         """The quantities whose formula differs from set ``other``, with both values."""

@@ -11,9 +11,8 @@ import numpy as np
 import pytest
 
 from proofs_check.cli import main, summarize
-from proofs_check.context import Context
 from proofs_check.errata import ERRATA, SEVERITIES, consequences, errata_by_id
-from proofs_check.registry import CHECKS, REFUTED, UNDECIDED, VERIFIED, run_checks, select
+from proofs_check.registry import CHECKS, REFUTED, UNDECIDED, VERIFIED, select
 
 #: The refuted checks and the erratum each must cite.  Everything else must be verified.
 EXPECTED_REFUTED = {
@@ -23,12 +22,6 @@ EXPECTED_REFUTED = {
     "collision.singularity-3.11": "E-3.11", "formation.C.2-printed": "E-C.2",
     "collision.D.8-leader-terms": "E-D.8", "collision.D.11-conclusion": "E-D.11",
 }
-
-
-@pytest.fixture(scope="module")
-def all_checks(tmp_path_factory):
-    ctx = Context(evidence_dir=tmp_path_factory.mktemp("evidence"), examples=60)
-    return ctx, run_checks(None, ctx)
 
 
 def test_every_check_has_the_expected_status(all_checks):

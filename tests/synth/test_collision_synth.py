@@ -26,7 +26,6 @@ from synth.collision import (
     theorem42_status,
 )
 from synth.exceptions import EXIT_INPUT, InputError
-from synth.guarantees import guarantee
 
 #: §3.3.3: initial follower positions, the square offsets, R.
 X0 = np.array([[-8.0, -5.5], [-6.0, 0.0], [-4.5, 5.0], [-6.0, 8.0]])
@@ -191,10 +190,16 @@ def test_pair_names():
 # ---------------------------------------------------------------------------- Theorem 42
 @pytest.mark.parametrize("formulas", ["thesis", "corrected"])
 def test_theorem42_is_not_established(formulas):
+    # the verdict table itself is regenerated from the checks and compared in
+    # tests/proofs_check/test_verdicts.py; here: what synth reports reads it, and E-D.11 (the
+    # refuted step with no correction) decides Theorem 42 under both formula sets
     status = theorem42_status(formulas)
-    assert status == guarantee("Theorem 42", formulas)
-    assert status.established is False and status.errata == ("E-D.11",)
-    assert "does not establish collision avoidance" in status.reason
+    assert status.established is False and status.status.value == "not established"
+    assert "E-D.11" in status.errata
+    assert "collision.D.11-conclusion refuted" in status.reason
+    assert "collision.D.11-conclusion" in status.refuted
+    if formulas == "corrected":   # every other refuted step has a verified correction
+        assert status.errata == ("E-D.11",) and "no verified correction" in status.reason
 
 
 def test_theorem42_line():

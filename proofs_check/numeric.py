@@ -21,15 +21,21 @@ __all__ = ["random_instance", "Instance", "TOLERANCE", "ratio"]
 #: Relative slack allowed for rounding in ``L <= R``.
 TOLERANCE = 1e-9
 
-A = np.array([[0.0, 1.0], [0.0, 0.0]])
-B = np.array([[0.0], [1.0]])
-C = np.array([[1.0, 0.0]])
-P = np.array([[1.0, -1.0], [-1.0, 2.0]])
-Q = np.array([[1.0, 1.0], [1.0, 2.0]])
-K_o = np.array([[2.0], [1.0]])
-K_c = np.array([[1.0, 2.0]])
-LMIN_P, LMAX_P = np.linalg.eigvalsh(P)[[0, -1]]
-LMIN_Q, LMAX_Q = np.linalg.eigvalsh(Q)[[0, -1]]
+
+def _matrices():
+    """``A, B, C`` (2.9)-(2.10) and ``P, Q, K_o, K_c`` of (A.2)-(A.3) from :mod:`synth.riccati`
+    (m = 1), with the eigenvalues and norms the constants of Appendix A use."""
+    from synth.riccati import double_integrator, observer_controller_matrices
+
+    mats = observer_controller_matrices(1)
+    return (*double_integrator(1), mats.P, mats.Q, mats.K_o, mats.K_c, mats.eigen_summary())
+
+
+# the step inequalities are evaluated with the matrices synth uses (not a copy of them)
+A, B, C, P, Q, K_o, K_c, _EIGEN = _matrices()
+LMIN_P, LMAX_P = _EIGEN["lambda_min_P"], _EIGEN["lambda_max_P"]
+LMIN_Q, LMAX_Q = _EIGEN["lambda_min_Q"], _EIGEN["lambda_max_Q"]
+K_O_NORM, K_C_NORM = _EIGEN["K_o_norm"], _EIGEN["K_c_norm"]
 
 
 def _network(rng, N):
@@ -94,7 +100,12 @@ class Instance:
         return float(sum(self.Vo_link(link) for link in self.links))  # (A.6), s_ij = 1 on links
 
     def u(self, j):
-        """Follower j's input in the coordinates of Step 2 (j = 1..N)."""
+        """Follower j's input (2.17), written in the coordinates of Step 2 (j = 1..N):
+        ``u_j = -c̄ K_c (Σ_k h_jk (ē_k + Γ_λΔ_θ^{-1} x̄_jk) - b_j Γ_λΔ_θ^{-1} x̄_j0)``.
+
+        A deliberate second implementation of the control law, in the scaled coordinates the
+        proof uses (the first is :func:`synth.sampled.consensus_loop`); the test
+        ``tests/proofs_check/test_numeric.py`` ties the two (relative 1e-12)."""
         H = self.H
         acc = np.zeros(2)
         for k in range(1, self.N + 1):
@@ -105,18 +116,21 @@ class Instance:
         return -self.cbar * float((K_c @ acc)[0])
 
     def constants(self):
-        N, cb = self.N, self.cbar
-        k1 = cb * math.sqrt(N + 1) * math.sqrt(self.wmax) * math.sqrt(LMAX_Q / LMIN_P) * \
-            max(1.0, self.Hn) * math.sqrt(5.0)
-        k2b = math.sqrt(N) * math.sqrt(self.wmax) * math.sqrt(LMAX_Q)
-        k3b = math.sqrt(LMAX_P / LMIN_P) * math.sqrt(5.0)
-        k4b = cb * math.sqrt(5.0) * self.hmax * math.sqrt(N) * math.sqrt(LMAX_P) / (
-            math.sqrt(LMIN_Q) * math.sqrt(self.wmin))
-        k5b = cb * math.sqrt(5.0) * self.hmax * math.sqrt(LMAX_P) / math.sqrt(LMIN_P)
-        k6b = math.sqrt(LMAX_P)
-        return {"k1": k1, "k2_bar": k2b, "k3_bar": k3b, "k4_bar": k4b, "k5_bar": k5b,
-                "k6_bar": k6b, "k3": k3b * math.sqrt(N * (N + 1)), "k4": k4b * N,
-                "k5": k5b * N * math.sqrt(N + 1), "k6": k6b * math.sqrt(N)}
+        """k1, k̄2, ..., k6 of Step 4, evaluated by the formulas ``synth`` prints (formula set
+        ``thesis``, :mod:`synth.formulas`) on this instance, so that every Step-4 check
+        exercises them."""
+        from synth.formulas import get_formula_set
+
+        formulas = get_formula_set("thesis")
+        values = {"cbar": self.cbar, "N": self.N, "omega_max": self.wmax,
+                  "omega_min": self.wmin, "H_norm": self.Hn, "h_max": self.hmax,
+                  "lambda_min_P": LMIN_P, "lambda_max_P": LMAX_P, "lambda_min_Q": LMIN_Q,
+                  "lambda_max_Q": LMAX_Q, "K_o_norm": K_O_NORM, "K_c_norm": K_C_NORM}
+        for name in ("k1", "k2_bar", "k3_bar", "k4_bar", "k5_bar", "k6_bar", "k3", "k4", "k5",
+                     "k6"):
+            values[name] = formulas[name](values)
+        return {name: values[name] for name in ("k1", "k2_bar", "k3_bar", "k4_bar", "k5_bar",
+                                                "k6_bar", "k3", "k4", "k5", "k6")}
 
 
 def random_instance(rng):
@@ -193,7 +207,7 @@ def _A11(ctx):
         _, _, leader, _ = _eta_c_dot_terms(inst)
         vo0 = sum(inst.Vo_link(link) for link in inst.links if link[1] == 0)
         rhs = (2 * inst.cbar * inst.lam * inst.lam * inst.theta * math.sqrt(inst.wmax)
-               * math.sqrt(LMAX_Q / LMIN_P) * math.sqrt(5.0) * math.sqrt(inst.Vc())
+               * math.sqrt(LMAX_Q / LMIN_P) * K_C_NORM * math.sqrt(inst.Vc())
                * math.sqrt(vo0))
         yield _quad(inst, leader), rhs
     return _run(ctx, "A.11", ev, "(A.11)")
@@ -207,7 +221,7 @@ def _A12(ctx):
         per = sum(math.sqrt(sum(inst.Vo_link(link) for link in inst.links
                                 if link[0] == i and link[1] >= 1)) for i in range(1, inst.N + 1))
         rhs = (2 * inst.cbar * inst.lam * math.sqrt(inst.wmax) * math.sqrt(LMAX_Q / LMIN_P)
-               * inst.Hn * math.sqrt(5.0) * inst.lam * inst.theta * math.sqrt(inst.Vc()) * per)
+               * inst.Hn * K_C_NORM * inst.lam * inst.theta * math.sqrt(inst.Vc()) * per)
         yield _quad(inst, obs), rhs
     return _run(ctx, "A.12", ev, "(A.12)")
 
@@ -264,7 +278,7 @@ def _A19(ctx):
     def ev(inst):
         for link in inst.links:
             _, zterm, _ = _link_terms(inst, link)
-            yield zterm, (2 * inst.theta * math.sqrt(LMAX_P) * math.sqrt(5.0)
+            yield zterm, (2 * inst.theta * math.sqrt(LMAX_P) * K_O_NORM
                           * math.sqrt(inst.Vo_link(link)) * abs(inst.z[link]))
     return _run(ctx, "A.19", ev, "(A.19)")
 

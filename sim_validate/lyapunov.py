@@ -37,6 +37,10 @@ def control_inputs(result):
 
     From (3.7): ``ũ_i = -c̄ Σ_l w_l (λ² (r̂_l - f_{j,r}) + 2 λ (v̂_l - f_{j,v}))`` over the links
     ``l = (i, j)`` with their current weights (``f_0 = 0``).
+
+    A deliberate second implementation of the control law, vectorised over the output
+    instants of a result (the certified loop's is :func:`synth.sampled.consensus_loop`);
+    ``tests/test_one_model.py`` ties the two (relative 1e-12).
     """
     model = result.model
     g = model.gains

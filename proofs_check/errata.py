@@ -13,6 +13,8 @@ formula sets on the same Ω and gains.
 
 from dataclasses import dataclass, field
 
+from synth.exceptions import InternalError
+
 __all__ = ["Erratum", "ERRATA", "errata_by_id", "consequences", "SEVERITIES"]
 
 SEVERITIES = ("typo", "constant", "logic")
@@ -39,7 +41,7 @@ class Erratum:
 
     def __post_init__(self):
         if self.severity not in SEVERITIES:
-            raise ValueError(f"{self.id}: unknown severity {self.severity!r}")
+            raise InternalError(f"{self.id}: unknown severity {self.severity!r}")
 
 
 ERRATA = [
@@ -172,7 +174,7 @@ def errata_by_id():
 def register(erratum):
     """Add an erratum (used by the modules that check §3.3 and Appendices C-D, and Lemmas)."""
     if erratum.id in errata_by_id():
-        raise ValueError(f"duplicate erratum {erratum.id}")
+        raise InternalError(f"duplicate erratum {erratum.id}")
     ERRATA.append(erratum)
     return erratum
 

@@ -33,6 +33,8 @@ import numpy as np
 import sympy as sp
 from scipy.optimize import linear_sum_assignment
 
+from synth.exceptions import InputError
+
 from .registry import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
 
 __all__ = ["RTOL", "random_m_matrix", "is_hurwitz", "extremal_dde"]
@@ -206,7 +208,7 @@ def random_m_matrix(rng, n, kind="dense"):
     if kind == "laplacian":
         return _random_network(rng, n, mode="tree", integer=False).H
     if kind not in ("dense", "sparse", "symmetric"):
-        raise ValueError(f"unknown kind {kind!r}; valid: dense, sparse, symmetric, laplacian")
+        raise InputError(f"unknown kind {kind!r}; valid: dense, sparse, symmetric, laplacian")
     density = 1.0 if kind == "dense" else min(1.0, 2.0 / max(n - 1, 1))
     N = rng.lognormal(0.0, 1.0, (n, n)) * (rng.random((n, n)) < density)
     np.fill_diagonal(N, 0.0)
@@ -1462,7 +1464,7 @@ def is_hurwitz(coefficients):
     """
     coeffs = [Fraction(v) for v in coefficients]
     if not coeffs or coeffs[0] <= 0:
-        raise ValueError(f"need a positive leading coefficient, got {coefficients!r}")
+        raise InputError(f"need a positive leading coefficient, got {coefficients!r}")
     degree = len(coeffs) - 1
     if degree == 0:
         return True
@@ -1487,7 +1489,7 @@ def _positive_stable_exact(H):
 
     Hint = np.rint(H).astype(np.int64)
     if not np.array_equal(Hint, H):
-        raise ValueError("the exact eigenvalue test needs an integer matrix")
+        raise InputError("the exact eigenvalue test needs an integer matrix")
     if np.any(np.diag(Hint) <= 0):
         return False
     n = Hint.shape[0]

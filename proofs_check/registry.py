@@ -13,14 +13,17 @@ covers (written as in the thesis: ``"(A.13)"``, ``"Lemma 15"``, ``"Theorem 24"``
 
 A check returns a :class:`CheckResult` whose status is three-valued — :data:`VERIFIED`,
 :data:`REFUTED` or :data:`UNDECIDED` — and "could not decide" is never reported as verified.
-A refuted check names the erratum (:mod:`proofs_check.errata`) that explains it, if any; the
-command line exits non-zero when a check is refuted or undecided without a registered erratum or
-note.
+A refuted check names the erratum (:mod:`proofs_check.errata`) that explains it, if any; it
+is explained only when that erratum lists the check in its evidence, and an undecided check is
+never explained: the command line exits non-zero on either.  The theorems' verdicts are computed
+from these results by :mod:`proofs_check.verdicts`.
 """
 
 import time
 import traceback
 from dataclasses import dataclass, field
+
+from synth.exceptions import InternalError
 
 __all__ = ["VERIFIED", "REFUTED", "UNDECIDED", "STATUSES", "CheckResult", "Check", "check",
            "CHECKS", "run_checks", "select"]
@@ -56,7 +59,7 @@ class CheckResult:
 
     def __post_init__(self):
         if self.status not in STATUSES:
-            raise ValueError(f"unknown status {self.status!r}")
+            raise InternalError(f"unknown status {self.status!r}")
 
 
 @dataclass
@@ -100,12 +103,12 @@ CHECKS = {}
 def check(id, refs, kind, title=""):
     """Decorator registering ``function(context) -> CheckResult`` as a check."""
     if kind not in ("symbolic", "numeric", "trajectory"):
-        raise ValueError(f"unknown kind {kind!r}")
+        raise InternalError(f"unknown kind {kind!r}")
     refs = (refs,) if isinstance(refs, str) else tuple(refs)
 
     def register(function):
         if id in CHECKS:
-            raise ValueError(f"duplicate check id {id!r}")
+            raise InternalError(f"duplicate check id {id!r}")
         doc = (function.__doc__ or "").strip()
         CHECKS[id] = Check(id, refs, kind, function, title or (doc.splitlines()[0] if doc else ""))
         return function

@@ -25,6 +25,8 @@ and fails when the shipped one differs (a verdict edited by hand, or a check who
 changed); the test suite does the same.
 """
 
+from synth.exceptions import InputError, InternalError
+
 from .registry import REFUTED, UNDECIDED
 
 __all__ = ["PROOFS", "FORMULA_SETS", "decide", "compute_verdicts", "stale_verdicts",
@@ -96,12 +98,12 @@ def decide(theorem, formulas, results, errata):
         ``steps`` (the number of checks), ``refuted`` and ``undecided`` (check ids).
     """
     if formulas not in FORMULA_SETS:
-        raise ValueError(f"no verdicts for formula set {formulas!r} (valid: "
+        raise InputError(f"no verdicts for formula set {formulas!r} (valid: "
                          f"{', '.join(FORMULA_SETS)})")
     steps = PROOFS[theorem]
     missing = [c for c in steps if c not in results]
     if missing:
-        raise ValueError(f"{theorem}: the checks {', '.join(missing)} were not run")
+        raise InternalError(f"{theorem}: the checks {', '.join(missing)} were not run")
     refuted = [c for c in steps if results[c].status == REFUTED]
     undecided = [c for c in steps if results[c].status == UNDECIDED]
     failing, corrected, open_corrections, conditions = [], [], [], []
@@ -167,8 +169,8 @@ def compute_verdicts(checks):
     for erratum in known.values():
         for check_id in erratum.corrected_by:
             if check_id not in results:
-                raise ValueError(f"{erratum.id}: corrected_by names {check_id!r}, which did "
-                                 "not run")
+                raise InternalError(f"{erratum.id}: corrected_by names {check_id!r}, which did "
+                                    "not run")
     return {theorem: {formulas: decide(theorem, formulas, results, known)
                       for formulas in FORMULA_SETS} for theorem in PROOFS}
 

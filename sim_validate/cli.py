@@ -79,6 +79,8 @@ from synth.fileio import TEMP_PREFIX, atomic_open, dumps_json
 from synth.netcert import NETWORK_METHODS
 from synth.progress import progress_for
 
+from .exceptions import SimulationError
+
 __all__ = ["get_parser", "main"]
 
 #: Exit status when a simulation diverges or validation runs fail.
@@ -370,8 +372,8 @@ def _json_text(obj, what):
     try:
         return dumps_json(obj) + "\n"
     except ValueError:
-        raise RuntimeError(f"{what} holds a non-finite number at "
-                           f"{', '.join(_non_finite_keys(obj)) or '?'}") from None
+        raise SimulationError(f"{what} holds a non-finite number at "
+                              f"{', '.join(_non_finite_keys(obj)) or '?'}") from None
 
 
 def _non_finite_keys(obj, prefix=""):

@@ -51,6 +51,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from synth.exceptions import InputError
 from synth.fileio import atomic_open
 
 if TYPE_CHECKING:
@@ -253,7 +254,7 @@ def _last_finite_row(x):
 
 def _require_m2(result, name):
     if result.m != 2:
-        raise ValueError(f"{name} needs planar agents (m = 2), got m = {result.m}")
+        raise InputError(f"{name} needs planar agents (m = 2), got m = {result.m}")
 
 
 # ---------------------------------------------------------------------- agent states
@@ -427,21 +428,21 @@ def plot_sampling_raster(result: SimulationResult, path: str | os.PathLike,
 
     Raises
     ------
-    ValueError
-        If the result has no schedule or ``t_max`` is not a positive number.
+    InputError
+        If the result has no schedule or ``t_max`` is not a positive number (a ``ValueError``).
     """
     from matplotlib.collections import LineCollection
     from matplotlib.lines import Line2D
 
     schedule = result.schedule
     if schedule is None:
-        raise ValueError("plot_sampling_raster: the result has no sampling schedule")
+        raise InputError("plot_sampling_raster: the result has no sampling schedule")
     duration = float(result.t[-1]) if result.t.size else 0.0
     if t_max is None:
         t_max = min(duration, _RASTER_WINDOW) if duration > 0 else _RASTER_WINDOW
     t_max = float(t_max)
     if not math.isfinite(t_max) or t_max <= 0:
-        raise ValueError(f"plot_sampling_raster: t_max must be a finite number > 0, got {t_max}")
+        raise InputError(f"plot_sampling_raster: t_max must be a finite number > 0, got {t_max}")
     links = list(result.links)
     L = len(links)
     segments, colours = [], []
@@ -523,8 +524,8 @@ def plot_plane(result: SimulationResult, path: str | os.PathLike, *,
 
     Raises
     ------
-    ValueError
-        If ``result.m != 2``.
+    InputError
+        If ``result.m != 2`` (a ``ValueError``).
     """
     _require_m2(result, "plot_plane")
     N = result.N

@@ -395,7 +395,7 @@ def desired_speed(v_d: ArrayLike, heading: ArrayLike, v_max: float = V_MAX,
         phi = np.asarray(heading, dtype=float)
         v = np.maximum(0.0, v_d[..., 0] * np.cos(phi) + v_d[..., 1] * np.sin(phi))
     else:
-        raise ValueError(f"unknown speed law {law!r} (valid: {', '.join(SPEED_LAWS)})")
+        raise InputError(f"unknown speed law {law!r} (valid: {', '.join(SPEED_LAWS)})")
     return np.minimum(v, v_max)
 
 
@@ -475,7 +475,7 @@ def _relative(r_i, r_j, v_i, v_j):
     r_i, r_j, v_i, v_j = (np.asarray(a, dtype=float) for a in (r_i, r_j, v_i, v_j))
     for name, a in (("r_i", r_i), ("r_j", r_j), ("v_i", v_i), ("v_j", v_j)):
         if a.ndim == 0 or a.shape[-1] != 2:
-            raise ValueError(f"{name} must have a last axis of 2 components, got {a.shape}")
+            raise InputError(f"{name} must have a last axis of 2 components, got {a.shape}")
     diff = r_i - r_j
     rel_v = v_j - v_i
     return diff[..., 0] + 1j * diff[..., 1], rel_v[..., 0] + 1j * rel_v[..., 1]
@@ -709,7 +709,7 @@ class RobotScenario:
         _choice(self.speed_law, SPEED_LAWS, "speed law")
         _choice(self.observer_init, OBSERVER_INITS, "observer init")
         if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r} (valid: {', '.join(METHODS)})")
+            raise InputError(f"unknown method {self.method!r} (valid: {', '.join(METHODS)})")
         put("clamp_desired_velocity", bool(self.clamp_desired_velocity))
         put("duration", _number(self.duration, "duration", "positive"))
         put("output_dt", _number(self.output_dt, "output_dt", "positive"))
@@ -1558,7 +1558,7 @@ def _collect(sc, loop, member, records, schedule, diverged_at):
 def _common_grid(result, baseline):
     K = min(result.t.size, baseline.t.size)
     if K == 0 or not np.allclose(result.t[:K], baseline.t[:K], rtol=0, atol=1e-9):
-        raise ValueError("the run and its baseline must share the output instants")
+        raise InputError("the run and its baseline must share the output instants")
     return K
 
 
@@ -1591,8 +1591,8 @@ def path_deviation(result: RobotResult, baseline: RobotResult) -> np.ndarray:
 
     Raises
     ------
-    ValueError
-        When the two runs do not share their output instants.
+    InputError
+        When the two runs do not share their output instants (a ``ValueError``).
     """
     K = _common_grid(result, baseline)
     return _cumulative_deviation(result, baseline)[K - 1]

@@ -55,6 +55,7 @@ from synth import _validate
 from synth._validate import call_as
 from synth._validate import is_integer as _is_int
 from synth._validate import short_repr as _short
+from synth.exceptions import InternalError
 from synth.graph import Network
 
 from .exceptions import ScheduleError
@@ -561,7 +562,7 @@ def random_schedule(
         t = _random_instants(rng, lo, hi, horizon)
         d = np.diff(t)
         if not (np.all(d > tau_m) and np.all(d < tau_M)):  # cannot happen (see Notes)
-            raise RuntimeError(f"link {link}: internal error, an interval left (tau_m, tau_M)")
+            raise InternalError(f"link {link}: internal error, an interval left (tau_m, tau_M)")
         times[link] = t
     return Schedule._trusted(times, horizon)
 

@@ -25,6 +25,8 @@ import math
 
 import numpy as np
 
+from synth.exceptions import InternalError
+
 from .exceptions import ScenarioError
 
 __all__ = ["LeaderInput", "Formation"]
@@ -146,7 +148,7 @@ class LeaderInput:
     def _integrated(self, t, r0, v0):
         if self._dense is None or self._dense[0] is not None and (
                 not np.array_equal(self._dense[0], np.r_[r0, v0])):
-            raise RuntimeError("call prepare(horizon, r0, v0) before evaluating a callable input")
+            raise InternalError("call prepare(horizon, r0, v0) before evaluating a callable input")
         y = self._dense[1](np.atleast_1d(t).ravel()).T
         m = r0.size
         y = y.reshape(np.shape(t) + (2 * m,))

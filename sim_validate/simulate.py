@@ -13,6 +13,8 @@ import time
 
 import numpy as np
 
+from synth.exceptions import InputError
+
 from .exact import DIVERGENCE_FACTOR, _agent_flow, _link_flow, reconstruct, run_exact
 from .exceptions import ScheduleError
 from .model import LoopModel
@@ -150,9 +152,9 @@ def simulate(scenario, method="exact", extra_acceleration=None, times=None):
     ``min_distance_lower_bound``, and ``extra["collision"]``) in ``result.extra``.
     """
     if method not in ("exact", "ode"):
-        raise ValueError(f"unknown method {method!r} (valid: exact, ode)")
+        raise InputError(f"unknown method {method!r} (valid: exact, ode)")
     if extra_acceleration is not None and method == "exact":
-        raise ValueError("a nonlinear extra acceleration needs method='ode'")
+        raise InputError("a nonlinear extra acceleration needs method='ode'")
     start_clock = time.perf_counter()
     requested = times
     sc = scenario
@@ -169,7 +171,7 @@ def simulate(scenario, method="exact", extra_acceleration=None, times=None):
         t_out = np.asarray(requested, dtype=float)
         if t_out.ndim != 1 or t_out.size == 0 or np.any(np.diff(t_out) < 0) or \
                 t_out[0] < 0 or t_out[-1] > sc.duration:
-            raise ValueError("times must be a sorted, non-empty array within [0, duration]")
+            raise InputError("times must be a sorted, non-empty array within [0, duration]")
     collision = getattr(sc, "collision", None)
     repulsive = collision is not None and collision.repulsion
     if method == "ode":

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from synth.exceptions import CertificateError, InputError
 from synth.sampled import link_weights
 
 from .model import Gains
@@ -71,13 +72,13 @@ def envelope_ratios(result, cert):
     ndarray, shape (K,)
     """
     if not cert.certified:
-        raise ValueError("the certificate does not certify anything")
+        raise CertificateError("the certificate does not certify anything")
     model, sw = result.model, result.switching
     if sw is None or model is None:
-        raise ValueError("the run has no switching signal")
+        raise InputError("the run has no switching signal")
     networks = result.scenario.networks
     if [net.name for net in networks] != list(cert.names):
-        raise ValueError("the run's graphs are not the certificate's")
+        raise InputError("the run's graphs are not the certificate's")
     links = [sorted(link_weights(net)) for net in networks]
     index = {link: k for k, link in enumerate(model.links)}
     lam_min = [float(np.linalg.eigvalsh((P + P.T) / 2)[0]) for P in cert.P]
@@ -165,7 +166,7 @@ def validate_switching(networks, cert, tau_M, tau_m=0.0, runs=20, duration=30.0,
     from .result import estimate_decay_rate
 
     if not cert.certified:
-        raise ValueError("the certificate does not certify anything")
+        raise CertificateError("the certificate does not certify anything")
     if average_dwell is None:
         average_dwell = 1.05 * cert.adt_threshold if cert.adt_threshold > 0 else 1.0
     dwell = average_dwell / 10 if dwell is None else dwell

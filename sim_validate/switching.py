@@ -39,6 +39,7 @@ from synth import _validate
 from synth._validate import call_as
 from synth._validate import is_integer as _is_int
 from synth._validate import short_repr as _short
+from synth.exceptions import InternalError
 
 from .exceptions import SwitchingError
 
@@ -619,5 +620,5 @@ def generate_switching(
         signal, dwell, average_dwell, chatter if tau_a is not None else None
     )
     if not result.ok:  # cannot happen (see Notes)
-        raise RuntimeError(f"generate_switching: internal error: {result.violations[0]}")
+        raise InternalError(f"generate_switching: internal error: {result.violations[0]}")
     return signal

@@ -41,6 +41,9 @@ from multiprocessing.connection import wait
 
 import numpy as np
 
+from synth.exceptions import InputError
+
+from .exceptions import SimulationError
 from .model import Gains
 from .result import estimate_decay_rate
 from .scenario import Scenario, random_initial_state
@@ -277,9 +280,9 @@ def _run_parallel(template, runs, jobs, progress):
                     proc = readers.pop(reader)
                     proc.join()
                     if proc.exitcode != 0:
-                        raise RuntimeError(f"worker process {proc.pid} exited with status "
-                                           f"{proc.exitcode} ({runs - len(results)} runs not "
-                                           "done)")
+                        raise SimulationError(f"worker process {proc.pid} exited with status "
+                                              f"{proc.exitcode} ({runs - len(results)} runs not "
+                                              "done)")
                     continue
                 if kind == "error":
                     raise value
@@ -287,7 +290,7 @@ def _run_parallel(template, runs, jobs, progress):
                 if progress:
                     progress.update(1)
         if len(results) != runs:  # pragma: no cover - every worker exited cleanly
-            raise RuntimeError(f"{runs - len(results)} runs were not done")
+            raise SimulationError(f"{runs - len(results)} runs were not done")
         return results
     finally:
         for proc in procs:
@@ -340,7 +343,7 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
     if not isinstance(gains, Gains):
         raise TypeError("gains must be a Gains instance")
     if runs < 1:
-        raise ValueError(f"runs must be >= 1, got {runs}")
+        raise InputError(f"runs must be >= 1, got {runs}")
     leader_input = leader_input or LeaderInput.zero()
     v0 = np.atleast_1d(np.asarray(leader_v0, dtype=float))
     m = v0.size

@@ -12,6 +12,8 @@ exception                     meaning                                      exit 
 :class:`CertificateError`     no verified certificate could be produced    3
 :class:`SolverError`          the solver failed or was inaccurate          3
 :class:`VerificationError`    a solver result failed independent checks    3
+:class:`InternalError`        an invariant the code guarantees was         1
+                              violated (a bug: reported as internal error)
 ============================  ===========================================  ===========
 
 Every exception subclasses a built-in (``ValueError`` or ``RuntimeError``) so that callers who
@@ -25,6 +27,7 @@ __all__ = [
     "CertificateError",
     "SolverError",
     "VerificationError",
+    "InternalError",
     "EXIT_INPUT",
     "EXIT_NO_CERTIFICATE",
 ]
@@ -63,3 +66,12 @@ class SolverError(CertificateError):
 
 class VerificationError(CertificateError):
     """A solver's answer failed the independent re-verification."""
+
+
+class InternalError(SynthError, RuntimeError):
+    """An invariant the code guarantees was violated: a bug, not a property of the input.
+
+    The command line reports it as an internal error (exit status 1).
+    """
+
+    exit_code = 1

@@ -17,6 +17,8 @@ import os
 import tempfile
 from pathlib import Path
 
+from .exceptions import InternalError
+
 __all__ = ["atomic_open", "atomic_write_text", "dumps_json",
            "write_json", "TEMP_PREFIX"]
 
@@ -41,7 +43,7 @@ def atomic_open(path, mode="w", encoding="utf-8", newline=None):
         and renamed onto ``path``; on an exception it is removed and ``path`` is untouched.
     """
     if mode not in ("w", "wb"):
-        raise ValueError(f"atomic_open writes whole files: mode 'w' or 'wb', not {mode!r}")
+        raise InternalError(f"atomic_open writes whole files: mode 'w' or 'wb', not {mode!r}")
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f"{TEMP_PREFIX}{path.name}.", dir=path.parent or ".")
     try:

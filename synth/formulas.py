@@ -71,7 +71,7 @@ class Formula:
     def __call__(self, values):
         missing = [k for k in self.inputs if k not in values]
         if missing:
-            raise KeyError(f"formula {self.name} {self.refs} needs {', '.join(missing)}")
+            raise InputError(f"formula {self.name} {self.refs} needs {', '.join(missing)}")
         return self.function(**{k: values[k] for k in self.inputs})
 
 
@@ -107,7 +107,7 @@ class FormulaSet:
         merged = dict(self._formulas)
         for f in formulas:
             if f.name not in merged:
-                raise KeyError(f"{f.name} is not a formula of set {self.name!r}")
+                raise InputError(f"{f.name} is not a formula of set {self.name!r}")
             merged[f.name] = f
         return FormulaSet(name, merged.values(), description)
 
@@ -136,9 +136,9 @@ class FormulaSet:
             if q in values:
                 return
             if q not in self._formulas:
-                raise KeyError(f"quantity {q!r} is neither given nor a formula of {self.name!r}")
+                raise InputError(f"quantity {q!r} is neither given nor a formula of {self.name!r}")
             if q in active:
-                raise RuntimeError(f"circular formulas: {' -> '.join(active + [q])}")
+                raise InputError(f"circular formulas: {' -> '.join(active + [q])}")
             active.append(q)
             formula = self._formulas[q]
             for dep in formula.inputs:
@@ -364,8 +364,8 @@ def get_formula_set(name=None):
 
     Raises
     ------
-    ValueError
-        Listing the valid names when ``name`` is unknown.
+    InputError
+        Listing the valid names when ``name`` is unknown (a ``ValueError``).
     """
     if isinstance(name, FormulaSet):
         return name

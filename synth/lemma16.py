@@ -20,6 +20,8 @@ import math
 
 from scipy import optimize, special
 
+from .exceptions import VerificationError
+
 __all__ = ["exp_linear_root", "varrho_limit_2_6", "varrho_limit_2_7", "largest_varrho"]
 
 
@@ -33,7 +35,8 @@ def exp_linear_root():
     root = optimize.brentq(g, 1.0, 2.0, xtol=1e-15, rtol=8.9e-16)  # rtol: brentq minimum
     closed = float(-0.5 - special.lambertw(-math.exp(-0.5) / 2.0, k=-1).real)
     if abs(root - closed) > 1e-12:
-        raise RuntimeError(f"root of exp(x) = 1 + 2x disagrees with Lambert W: {root} vs {closed}")
+        raise VerificationError(f"root of exp(x) = 1 + 2x disagrees with Lambert W: {root} vs "
+                                     f"{closed}")
     return root
 
 

@@ -60,7 +60,7 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-from .exceptions import SolverError, VerificationError
+from .exceptions import InputError, SolverError, VerificationError
 from .graph import DENSE_LIMIT
 
 __all__ = [
@@ -452,8 +452,8 @@ def select_omega(H, method="auto", objective=None):
 
     Raises
     ------
-    ValueError
-        For an unknown method (listing the valid ones).
+    InputError
+        For an unknown method (listing the valid ones); a ``ValueError``.
     SolverError, VerificationError
         When no verified Ω can be produced.
 
@@ -463,12 +463,12 @@ def select_omega(H, method="auto", objective=None):
     the verification margin is relative, so a scaled result needs no new verification.
     """
     if method not in OMEGA_METHODS:
-        raise ValueError(f"unknown Omega method {method!r} (valid: {', '.join(OMEGA_METHODS)})")
+        raise InputError(f"unknown Omega method {method!r} (valid: {', '.join(OMEGA_METHODS)})")
     N = H.shape[0]
     if method == "auto":
         method = "lmi-optimized" if N <= LMI_LIMIT else "closed-form"
     if method == "lmi-optimized" and objective is None:
-        raise ValueError("method 'lmi-optimized' needs an objective")
+        raise InputError("method 'lmi-optimized' needs an objective")
     plain = omega_closed_form(H) if method == "closed-form" else omega_lmi(H)
     if objective is None:
         return plain

@@ -34,6 +34,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from .exceptions import VerificationError
+
 __all__ = [
     "ObserverControllerMatrices",
     "double_integrator",
@@ -81,7 +83,7 @@ def _all_solutions(equations, unknowns):
     polys = [equations[0, 0], equations[0, 1], equations[1, 1]]
     sols = sp.solve_poly_system(polys, *unknowns)
     if sols is None:
-        raise RuntimeError("the matrix equation has no isolated solutions")
+        raise VerificationError("the matrix equation has no isolated solutions")
     return [dict(zip(unknowns, sol)) for sol in sols]
 
 
@@ -130,7 +132,8 @@ def solve_P():
         classified.append((candidate, tuple(reasons)))
     accepted = [X for X, reasons in classified if not reasons]
     if len(accepted) != 1:
-        raise RuntimeError(f"(A.2) has {len(accepted)} admissible solutions, expected exactly one")
+        raise VerificationError(f"(A.2) has {len(accepted)} admissible solutions, expected "
+                                     "exactly one")
     return accepted[0], tuple(classified)
 
 
@@ -161,7 +164,8 @@ def solve_Q():
         classified.append((candidate, tuple(_classify(candidate, loop))))
     accepted = [X for X, reasons in classified if not reasons]
     if len(accepted) != 1:
-        raise RuntimeError(f"(A.3) has {len(accepted)} admissible solutions, expected exactly one")
+        raise VerificationError(f"(A.3) has {len(accepted)} admissible solutions, expected "
+                                     "exactly one")
     return accepted[0], tuple(classified)
 
 
@@ -237,9 +241,9 @@ def observer_controller_matrices(m=1):
     residual_P = np.abs(P + A.T @ P + P @ A - C.T @ C).max()  # (A.2)
     residual_Q = np.abs(Q + Q @ A + A.T @ Q - Q @ B @ B.T @ Q).max()  # (A.3)
     if max(residual_P, residual_Q) > 1e-12:
-        raise RuntimeError(
-            f"Kronecker lift fails (A.2)/(A.3): residuals {residual_P}, {residual_Q}"
-        )
+        raise VerificationError(
+                 f"Kronecker lift fails (A.2)/(A.3): residuals {residual_P}, {residual_Q}"
+             )
     rejected = tuple((X, r) for X, r in solutions if r)
     return ObserverControllerMatrices(m, P, Q, K_o, K_c, P1, Q1, K_o1, K_c1, rejected)
 

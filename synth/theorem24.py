@@ -31,7 +31,7 @@ from .constants import (
     network_inputs,
     omega_inputs,
 )
-from .exceptions import CertificateError, GraphError
+from .exceptions import CertificateError, GraphError, InputError
 from .formulas import get_formula_set
 from .graph import DENSE_LIMIT
 from .omega import select_omega
@@ -239,7 +239,7 @@ def theorem24(network, tau_M, *, tau_m=0.0, delta0=0.0, dimension=1, formulas=No
     delta0 = nonnegative_number(delta0, "delta0")
     dimension = positive_integer(dimension, "dimension")
     if not 0 < safety < 1:
-        raise ValueError(f"safety must be in (0, 1), got {safety!r}")
+        raise InputError(f"safety must be in (0, 1), got {safety!r}")
     formula_set = get_formula_set(formulas)
     check_network(network)
     matrices = observer_controller_matrices(dimension)

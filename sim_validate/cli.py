@@ -4,7 +4,8 @@
     Simulate a scenario (a file or an embedded scenario's name), write the figures,
     ``summary.json``, ``timing.json`` and ``manifest.json`` into DIR (default
     ``sim-out/NAME``) and print the summary.
-``sim-validate validate GRAPH --theta T --lambda L --cbar C [--tau-M S] [--runs N] [--quiet]``
+``sim-validate validate GRAPH --theta T --lambda L --cbar C [--tau-M S] [--runs N] [--jobs N]
+[--scheduler ADDRESS] [--out DIR | --resume DIR] [--quiet]``
     Many seeded runs with random schedules and initial states; convergence statistics, set
     beside two different certificates: ``certificate``, the verdict of the certificate engine
     (:func:`synth.netcert.certify_network`, sampled-data LMIs, with its certified decay rate
@@ -14,7 +15,11 @@
     when a run fails, when the measured decay contradicts the certified rate, or when (2.23)
     is violated inside the region.  The JSON holds no timing (a seeded validation prints the
     same bytes whatever ``--jobs``); SIGINT / SIGTERM stop the worker processes and exit
-    130 / 143 with nothing printed on stdout.
+    130 / 143 with nothing printed on stdout.  The runs are the tasks of a campaign
+    (:mod:`synth.campaign`): ``--jobs 1`` runs them here, more start a local Dask cluster
+    (loopback only, stopped at the end), ``--scheduler ADDRESS`` uses an existing one;
+    ``--out DIR`` streams one row per run to disk as it finishes and ``--resume DIR``
+    continues an interrupted validation.
 ``sim-validate examples [NAME]``
     List the embedded scenarios, or print one.
 
@@ -140,8 +145,16 @@ def get_parser():
     val.add_argument("--v0", type=_finite, default=0.0, help="leader velocity (m = 1)")
     val.add_argument("--tolerance", type=_positive, default=1e-3,
                      help="pass when final error <= tolerance x max error (default 1e-3)")
-    val.add_argument("--jobs", type=_count, default=None, help="worker processes (default: "
-                     "all cores)")
+    val.add_argument("--jobs", type=_count, default=None, help="worker processes of the local "
+                     "Dask cluster (default: all cores; 1: in this process, no cluster)")
+    val.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                     help="run on the Dask scheduler at ADDRESS instead of a local cluster "
+                     "(default: $DASK_SCHEDULER_ADDRESS when set)")
+    val.add_argument("--out", metavar="DIR", default=None,
+                     help="stream one row per run to DIR/rows.csv as runs finish, then write "
+                     "DIR/results.csv (sorted), report.json and the summary figure")
+    val.add_argument("--resume", metavar="DIR", default=None,
+                     help="continue the validation in DIR (its finished runs are kept)")
     val.add_argument("--no-bound", action="store_true",
                      help="skip the Theorem 24 region and the (2.23) check")
     val.add_argument("--no-certificate", action="store_true",
@@ -734,6 +747,7 @@ def _validate_sampling(args, graphs):
 
 
 def _cmd_validate(args, out):
+    from synth.campaign import probe_scheduler
     from synth.examples import resolve_graphs
 
     from .model import Gains
@@ -753,6 +767,8 @@ def _cmd_validate(args, out):
     sampling = _validate_sampling(args, graphs)
     tau_m, tau_M = sampling.tau_m, sampling.tau_M
     gains = Gains(args.theta, args.lam, args.cbar)
+    directory = _campaign_folder(args)
+    probe_scheduler(args.scheduler)   # refused in seconds, before the certificate's work
     certificate = {"evaluated": False, "reason": "--no-certificate"}
     if not args.no_certificate:
         certificate = {"evaluated": True, **certificate_summary(
@@ -766,7 +782,9 @@ def _cmd_validate(args, out):
                           duration=args.duration, output_dt=args.output_dt, seed=args.seed,
                           leader_v0=args.v0, tolerance=args.tolerance, jobs=args.jobs,
                           bound=bound, progress=progress,
-                          cascade_depth=certificate.get("cascade_depth", 1))
+                          cascade_depth=certificate.get("cascade_depth", 1),
+                          scheduler=args.scheduler, directory=directory,
+                          resume=args.resume is not None)
         timing_on_terminal = progress.enabled
     if timing_on_terminal:  # wall-clock time is in no result: stderr, on a terminal only
         print(f"sim-validate validate: {report.runs} runs in {report.seconds:.1f} s on "
@@ -792,6 +810,13 @@ def _cmd_validate(args, out):
          "tau_m": tau_m, "tau_M": tau_M, "duration": args.duration,
          "output_dt": args.output_dt, "seed": args.seed, "tolerance": args.tolerance, **d,
          "certificate": certificate, "theorem24_region": region}
+    if directory is not None:
+        from .plots import plot_validation_summary
+
+        with atomic_open(Path(directory) / "report.json", "w") as fh:
+            fh.write(dumps_json(d) + "\n")
+        plot_validation_summary(report.per_run, Path(directory) / "summary.png",
+                                certified_rate=certificate.get("decay_rate"))
     if args.json:
         out.write(dumps_json(d) + "\n")
     else:
@@ -801,11 +826,25 @@ def _cmd_validate(args, out):
     return EXIT_FAILED if failed else 0
 
 
+def _campaign_folder(args):
+    """The folder ``--out`` or ``--resume`` names (None without either; not both)."""
+    if args.out is not None and args.resume is not None:
+        raise InputError("give --out DIR for a new validation or --resume DIR to continue "
+                         "one, not both")
+    return args.resume if args.resume is not None else args.out
+
+
 def _cmd_validate_switching(args, graphs, out):
     """``validate`` on a switching set: the certificate of :mod:`synth.switched`, then seeded
     runs with switching signals of the given average dwell time, each checked against the
     certified envelope (:mod:`sim_validate.switch_check`)."""
     from synth.switched import certify_switching
+
+    for option, value in (("--scheduler", args.scheduler), ("--out", args.out),
+                          ("--resume", args.resume)):
+        if value is not None:
+            raise InputError(f"{option} applies to one graph; a switching set is validated "
+                             "in this process")
 
     from .switch_check import validate_switching
 

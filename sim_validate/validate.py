@@ -22,28 +22,25 @@ Two different certificates can be compared with the runs, and they answer differ
   which :func:`validate` then checks on every run.  The region is far more conservative than
   the engine: gains the engine certifies are usually outside it.
 
-Worker processes (``jobs > 1``) ignore SIGINT (Ctrl-C reaches the whole process group; the
-parent handles it), restore the default SIGTERM action, and on Linux ask the kernel to SIGKILL
-them when the parent dies (``PR_SET_PDEATHSIG``), so even a SIGKILLed parent leaves no orphan.
-On any exception in the parent — ``KeyboardInterrupt`` and :class:`synth.cliutil.Terminated`
-included — the workers are terminated and joined before the exception propagates.
+The runs are the tasks of a campaign (:mod:`synth.campaign`): in this process for
+``jobs=1`` (no cluster), else on a Dask ``LocalCluster`` of ``jobs`` worker processes on the
+loopback interface that the call starts and stops, or on an existing cluster (``scheduler``).
+With ``directory`` the rows stream to disk as the runs finish (``rows.csv``; ``results.csv``
+sorted by run at the end) and ``resume`` continues an interrupted validation.  Whatever ends
+the call — ``KeyboardInterrupt`` and :class:`synth.cliutil.Terminated` included — the cluster
+it started is closed first, and Dask's worker processes exit when their parent dies.
 """
 
 import math
-import multiprocessing
 import os
-import pickle
-import signal
-import sys
 import time
 from dataclasses import dataclass, field
-from multiprocessing.connection import wait
 
 import numpy as np
 
+from synth.campaign import Campaign, Column, run_campaign
 from synth.exceptions import InputError
 
-from .exceptions import SimulationError
 from .model import Gains
 from .result import estimate_decay_rate
 from .scenario import Scenario, random_initial_state
@@ -88,7 +85,11 @@ DECAY_RTOL = 0.2
 #: What :func:`certificate_summary` reports as the engine.
 CERTIFICATE_ENGINE = "sampled-data LMI"
 
-_TEMPLATE = None
+#: The columns of a validation's table (one row per run).
+COLUMNS = (Column("run", "int"), Column("sampling_seed", "int"), Column("initial_seed", "int"),
+           Column("final_error"), Column("max_error"), Column("decay_rate"),
+           Column("adjusted_rate"), Column("diverged_at"), Column("passed", "bool"),
+           Column("bound_ratio"), Column("bound_violated", "bool"))
 
 
 @dataclass
@@ -153,13 +154,11 @@ def run_seeds(seed, k):
     return seed + k, seed + INITIAL_SEED_OFFSET + k
 
 
-def _init_worker(template):
-    global _TEMPLATE
-    _TEMPLATE = template
-
-
-def _one(k):
-    t = _TEMPLATE
+def run_one(template, params):
+    """One seeded run of a validation (the task of its campaign): a row of :data:`COLUMNS`.
+    """
+    t = template
+    k = params["run"]
     sampling_seed, initial_seed = run_seeds(t["seed"], k)
     N, m = t["network"].N, t["m"]
     r, v = random_initial_state(N, m, initial_seed)
@@ -179,132 +178,29 @@ def _one(k):
     if t["bound"] is not None and not res.diverged:
         from .lyapunov import bound_2_23
 
-        out["bound_ratio"] = bound_2_23(res, t["bound"]).worst_ratio
+        ratio = bound_2_23(res, t["bound"]).worst_ratio
+        out["bound_ratio"] = ratio
+        out["bound_violated"] = not ratio <= 1
     return out
 
 
-def _worker_signals(parent_pid):
-    """Signal set-up of a worker process (see the module docstring)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # not the parent's handler (a fork copies it)
-    if sys.platform.startswith("linux"):
-        import ctypes
-
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1 (linux/prctl.h)
-        except (OSError, AttributeError):  # no prctl: the parent's finally still cleans up
-            pass
-        if os.getppid() != parent_pid:  # the parent died before prctl took effect
-            os._exit(1)
-    if hasattr(signal, "pthread_sigmask"):
-        signal.pthread_sigmask(signal.SIG_UNBLOCK, _BLOCKED)
-
-
-#: Signals blocked in the parent while it starts the workers, so that none arrives in a worker
-#: before :func:`_worker_signals` has installed its handlers (the workers unblock them).
-_BLOCKED = {signal.SIGINT, signal.SIGTERM}
-
-
-def _worker_main(template, parent_pid, counter, runs, conn):
-    """A worker process: take the next run index from ``counter`` until ``runs`` are taken;
-    send ``("ok", k, result)`` or ``("error", k, exception)`` through ``conn``."""
-    _worker_signals(parent_pid)
-    _init_worker(template)
-    try:
-        while True:
-            with counter.get_lock():
-                k = counter.value
-                if k >= runs:
-                    break
-                counter.value = k + 1
-            try:
-                out = _one(k)
-            except Exception as exc:
-                try:
-                    pickle.dumps(exc)
-                except Exception:
-                    exc = RuntimeError(f"run {k}: {type(exc).__name__}: {exc}")
-                conn.send(("error", k, exc))
-                break
-            conn.send(("ok", k, out))
-    finally:
-        conn.close()
-
-
-def _context():
-    """``fork`` on Linux (``PR_SET_PDEATHSIG`` needs the workers to be this process's
-    children, and the template is not pickled), the platform's default elsewhere."""
-    if sys.platform.startswith("linux"):
-        return multiprocessing.get_context("fork")
-    return multiprocessing.get_context()
-
-
-def _run_parallel(template, runs, jobs, progress):
-    """Run ``_one(k)`` for ``k < runs`` in ``jobs`` worker processes; return the results
-    (in the order they finish).
-
-    The workers are terminated and joined whatever happens (an exception of a run, a worker
-    killed from outside, ``KeyboardInterrupt``, ``Terminated``).
-    """
-    ctx = _context()
-    counter = ctx.Value("q", 0)
-    for stream in (sys.stdout, sys.stderr):  # a forked worker would flush a copy at exit
-        stream.flush()
-    procs, readers, pipes = [], {}, []
-    try:
-        blocked = hasattr(signal, "pthread_sigmask")
-        if blocked:
-            previous = signal.pthread_sigmask(signal.SIG_BLOCK, _BLOCKED)
-        try:
-            for w in range(jobs):
-                reader, writer = ctx.Pipe(duplex=False)
-                pipes.append(reader)
-                proc = ctx.Process(target=_worker_main, name=f"sim-validate-worker-{w}",
-                                   args=(template, os.getpid(), counter, runs, writer),
-                                   daemon=True)
-                procs.append(proc)
-                readers[reader] = proc
-                proc.start()
-                writer.close()
-        finally:
-            if blocked:  # a signal that arrived meanwhile is raised here, inside the try
-                signal.pthread_sigmask(signal.SIG_SETMASK, previous)
-        results = []
-        while readers:
-            # waiting on pipes is interrupted by signals: the parent stays responsive
-            for reader in wait(list(readers)):
-                try:
-                    kind, k, value = reader.recv()
-                except EOFError:  # the worker finished, or died
-                    proc = readers.pop(reader)
-                    proc.join()
-                    if proc.exitcode != 0:
-                        raise SimulationError(f"worker process {proc.pid} exited with status "
-                                              f"{proc.exitcode} ({runs - len(results)} runs not "
-                                              "done)")
-                    continue
-                if kind == "error":
-                    raise value
-                results.append(value)
-                if progress:
-                    progress.update(1)
-        if len(results) != runs:  # pragma: no cover - every worker exited cleanly
-            raise SimulationError(f"{runs - len(results)} runs were not done")
-        return results
-    finally:
-        for proc in procs:
-            if proc.exitcode is None:
-                proc.terminate()
-        for proc in procs:
-            proc.join()
-        for reader in pipes:
-            reader.close()
+def validation_campaign(template, runs):
+    """The :class:`synth.campaign.Campaign` of a validation: its columns and the parameters
+    every row depends on (a resume folder must hold the same)."""
+    t = template
+    parameters = {"graph": t["network"].name, "edges": [list(e) for e in t["network"].edges],
+                  "pinning": [float(b) for b in t["network"].pinning],
+                  "gains": t["gains"].as_dict(), "tau_m": t["tau_m"], "tau_M": t["tau_M"],
+                  "duration": t["duration"], "output_dt": t["output_dt"], "seed": t["seed"],
+                  "v0": [float(x) for x in t["v0"]], "leader_input": t["leader_input"].describe(),
+                  "tolerance": t["tolerance"], "bound": t["bound"] is not None,
+                  "cascade_depth": t["cascade_depth"], "runs": runs}
+    return Campaign("sim-validate validate", "run", COLUMNS, parameters, passed="passed")
 
 
 def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_dt=0.05, seed=0,
              leader_v0=0.0, leader_input=None, tolerance=1e-3, jobs=None, progress=None,
-             bound=None, cascade_depth=1):
+             bound=None, cascade_depth=1, scheduler=None, directory=None, resume=False):
     """Simulate ``runs`` seeded runs and collect convergence statistics.
 
     Parameters
@@ -322,8 +218,16 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
     tolerance : float
         Pass when ``final error <= tolerance * max error``.
     jobs : int, optional
-        Worker processes (default: the number of CPUs, at most ``runs``; 1 runs in this
-        process).  The results do not depend on it.
+        Worker processes of the local Dask cluster (default: the number of CPUs, at most
+        ``runs``; 1 runs in this process and starts no cluster).  The results do not depend
+        on it.
+    scheduler : str, optional
+        Address of an existing Dask scheduler to run on instead (default
+        ``$DASK_SCHEDULER_ADDRESS`` when set).
+    directory : path, optional
+        Stream the rows there (:mod:`synth.campaign`).
+    resume : bool
+        Continue the validation in ``directory`` (its runs on disk are not simulated again).
     progress : synth.progress.Progress or None
         Advanced by one per finished run (None or False: no progress line).
     bound : dict, optional
@@ -334,11 +238,6 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
     -------
     ValidationReport
 
-    Notes
-    -----
-    With ``jobs > 1`` the runs are simulated by worker processes that stop with this call
-    whatever ends it (see the module docstring): ``KeyboardInterrupt`` or a SIGTERM turned into
-    :class:`synth.cliutil.Terminated` propagates only after every worker is gone.
     """
     if not isinstance(gains, Gains):
         raise TypeError("gains must be a Gains instance")
@@ -352,24 +251,18 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
                 "r0": np.zeros(m), "v0": v0, "leader_input": leader_input,
                 "tolerance": tolerance, "bound": bound if bound and bound["applies"] else None,
                 "cascade_depth": int(cascade_depth)}
-    # validate the configuration once, in this process (clear errors before forking)
+    # validate the configuration once, in this process (clear errors before any task runs)
     Scenario([network], gains, tau_m, tau_M, duration, output_dt, np.zeros(m), v0, leader_input,
              np.zeros((network.N, m)), np.zeros((network.N, m)))
     jobs = min(jobs or os.cpu_count() or 1, runs)
     start = time.perf_counter()
-    if jobs == 1:
-        _init_worker(template)
-        results = []
-        for k in range(runs):
-            results.append(_one(k))
-            if progress:
-                progress.update(1)
-    else:
-        results = _run_parallel(template, runs, jobs, progress)
+    rows = run_campaign(validation_campaign(template, runs), run_one, template,
+                        [(k, {"run": k}) for k in range(runs)], jobs=jobs, scheduler=scheduler,
+                        directory=directory, resume=resume, progress=progress)
     seconds = time.perf_counter() - start
-    results.sort(key=lambda r: r["run"])
+    results = list(rows.values())
     passed = sum(r["passed"] for r in results)
-    finals = [r["final_error"] for r in results if math.isfinite(r["final_error"])]
+    finals = [r["final_error"] for r in results if _finite(r["final_error"]) is not None]
     # None or NaN: no estimate (sim_validate.result.estimate_decay_rate)
     rates = [r["decay_rate"] for r in results if _finite(r["decay_rate"]) is not None]
     failures = [{"run": r["run"], "sampling_seed": r["sampling_seed"],
@@ -377,11 +270,10 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
                  "diverged_at": r["diverged_at"]} for r in results if not r["passed"]]
     bound_info = None
     if template["bound"] is not None:
-        ratios = [r["bound_ratio"] for r in results if "bound_ratio" in r]
-        finite_ratios = [x for x in ratios if math.isfinite(x)]
+        finite_ratios = [r["bound_ratio"] for r in results if r["bound_ratio"] is not None]
         bound_info = {"applies": True,
                       "worst_ratio": max(finite_ratios) if finite_ratios else None,
-                      "violations": sum(not x <= 1 for x in ratios)}
+                      "violations": sum(bool(r["bound_violated"]) for r in results)}
     note = None
     if not rates:
         note = ("no run has a decay-rate estimate (fewer than three output instants in the "

@@ -1,14 +1,13 @@
 """``sim-validate validate`` (issue #10, items 2-6): progress only on a terminal, which
 certificate each field refers to, the τ_m default of the embedded example, byte-identical
-seeded JSON whatever ``--jobs``, and no NaN in any JSON; plus the worker management of
-:func:`sim_validate.validate.validate` (a failing or killed worker is an error, never a hang).
+seeded JSON whatever ``--jobs``, and no NaN in any JSON.  The worker management (a failing
+or killed worker, a resumed or interrupted campaign) is tested in ``tests/test_campaign.py``.
 """
 
 import json
 import math
 import os
 import re
-import signal
 import subprocess
 import sys
 
@@ -252,36 +251,3 @@ def test_no_decay_estimate_is_null_with_a_note(capsys, fig23):
                        "--duration", "0.05", "--output-dt", "0.05", "--jobs", "1")
     assert "measured decay rate: none (no run has a decay-rate estimate" in out
     assert "nan" not in out
-
-
-# -- worker management -----------------------------------------------------------------------
-
-def _raise_in_run_1(k):
-    if k == 1:
-        raise ValueError("boom in run 1")
-    return _real_one(k)
-
-
-def _kill_in_run_1(k):
-    if k == 1:
-        os.kill(os.getpid(), signal.SIGKILL)
-    return _real_one(k)
-
-
-_real_one = validate_module._one
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork start method")
-def test_error_in_a_worker_propagates_and_stops_the_workers(monkeypatch, fig23):
-    monkeypatch.setattr(validate_module, "_one", _raise_in_run_1)
-    with pytest.raises(ValueError, match="boom in run 1"):
-        validate(fig23, Gains(13, 1.2, 1.0), 0.1, 0.01, runs=6, duration=1.0, jobs=2)
-    assert not [p for p in __import__("multiprocessing").active_children()
-                if p.name.startswith("sim-validate-worker")]
-
-
-@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="fork start method")
-def test_killed_worker_is_an_error_not_a_hang(monkeypatch, fig23):
-    monkeypatch.setattr(validate_module, "_one", _kill_in_run_1)
-    with pytest.raises(RuntimeError, match=r"exited with status -9"):
-        validate(fig23, Gains(13, 1.2, 1.0), 0.1, 0.01, runs=6, duration=1.0, jobs=2)

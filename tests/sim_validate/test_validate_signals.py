@@ -1,5 +1,6 @@
 """``sim-validate validate`` under real signals: SIGTERM, SIGINT, Ctrl-C and SIGKILL stop the
-worker processes and leave none behind (issue #10, item 1).
+worker processes and leave none behind (issue #10, item 1; since issue 15 the workers are those
+of the campaign's local Dask cluster, under its host process).
 
 Each test starts the command in its own session (so the test can always clean up the whole
 process group), waits until the worker processes exist (found through ``/proc``), signals the
@@ -62,6 +63,17 @@ def _alive(pid, starttime):
     return st is not None and st[0] != "Z" and st[2] == starttime
 
 
+def _descendants(pid):
+    """``{pid: starttime}`` of every live descendant of ``pid`` (children, their children...):
+    the local Dask cluster of a campaign runs in a host process with the workers under it."""
+    out, todo = {}, [pid]
+    while todo:
+        found = _children(todo.pop())
+        out.update(found)
+        todo.extend(found)
+    return out
+
+
 def _start_with_workers(workers=2):
     proc = subprocess.Popen(COMMAND, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=True)
@@ -71,8 +83,8 @@ def _start_with_workers(workers=2):
             out, err = proc.communicate()
             pytest.fail(f"the command exited ({proc.returncode}) before its workers started: "
                         f"{err.decode()[-2000:]}")
-        found = _children(proc.pid)
-        if len(found) >= workers:
+        found = _descendants(proc.pid)
+        if len(found) >= workers + 1:   # the cluster host and its workers
             return proc, found
         time.sleep(0.05)
     _kill_group(proc)

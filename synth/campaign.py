@@ -1,0 +1,438 @@
+"""Campaigns: many independent seeded tasks, streamed to disk, in one process or on Dask.
+
+A *campaign* evaluates ``function(context, params)`` for a list of tasks, each with an integer
+key and a dict of parameters, and collects one row (a flat dict) per task.  It is the layer
+under ``sim-validate validate`` (one task per seeded run), ``synth sweep`` (one task per grid
+point) and ``synth tune``'s candidate evaluation.
+
+Engines
+    ``jobs=1`` without a scheduler runs the tasks in this process, in key order, and starts no
+    cluster.  Otherwise the tasks go to a ``dask.distributed`` cluster: a ``LocalCluster`` of
+    ``jobs`` single-threaded worker processes on the loopback interface, started and stopped by
+    the campaign, or an existing cluster at ``scheduler`` (or the environment variable
+    ``DASK_SCHEDULER_ADDRESS``), which is left running.  The local cluster lives in a host
+    process of its own session (:mod:`synth.campaign_cluster`): a Ctrl-C reaches the campaign,
+    not the workers.  The context is sent to the workers once (scattered); a task that raises
+    fails the campaign with its key (the runs are deterministic: no retry), and a worker that
+    dies has its tasks rescheduled by the scheduler on the others (up to
+    :data:`synth.campaign_cluster.RETRIES` times each).
+
+Nothing lost
+    Each row is appended to ``DIR/rows.csv`` as one line, flushed, when its task finishes; the
+    campaign's parameters are in ``DIR/manifest.json`` (written atomically before the first
+    task).  ``resume=True`` reads the rows already there (a torn last line, left by a killed
+    process, is dropped) and runs only the missing keys; a folder whose manifest holds other
+    parameters is refused (:class:`~synth.exceptions.InputError`) and nothing is overwritten.
+    When every task is done, ``DIR/results.csv`` holds the rows sorted by key, written
+    atomically: the same seeds give byte-identical files whatever the engine or the number of
+    workers (rows are rendered with ``repr`` of each float, which round-trips exactly).
+
+Progress
+    A :class:`synth.progress.Progress` (or None) advances per finished task and shows the
+    running and failed counts; the bar shows the rate and the time left.
+"""
+
+import csv
+import io
+import math
+import os
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .exceptions import InputError, SynthError
+from .fileio import atomic_write_text, dumps_json
+
+__all__ = ["Column", "Campaign", "run_campaign", "read_rows", "probe_scheduler",
+           "SCHEDULER_ENV", "CONNECT_TIMEOUT", "HOST_GRACE", "CampaignError"]
+
+#: The environment variable naming a Dask scheduler to connect to (Dask's own convention).
+SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+#: Seconds to wait for a scheduler given by address before refusing it (exit status 2).
+CONNECT_TIMEOUT = 5.0
+#: Seconds the cluster host gets to close its cluster before it is killed.
+HOST_GRACE = 15.0
+
+_KINDS = ("int", "float", "bool", "str")
+
+
+class CampaignError(SynthError, RuntimeError):
+    """A task raised, or a task was lost beyond its retries (exit status 3, a failed run)."""
+
+    exit_code = 3
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of a campaign's table: its name and kind ("int", "float", "bool", "str").
+
+    Every kind accepts None (written as an empty field); a float that is not finite is
+    written as None too, so no result file holds NaN or infinity.
+    """
+
+    name: str
+    kind: str = "float"
+
+    def __post_init__(self):
+        if self.kind not in _KINDS:
+            raise InputError(f"column {self.name}: unknown kind {self.kind!r}")
+
+    def render(self, value):
+        if value is None:
+            return ""
+        if self.kind == "float":
+            value = float(value)
+            return repr(value) if math.isfinite(value) else ""
+        if self.kind == "int":
+            return str(int(value))
+        if self.kind == "bool":
+            return "true" if value else "false"
+        return str(value)
+
+    def parse(self, text):
+        if text == "":
+            return None
+        if self.kind == "float":
+            return float(text)
+        if self.kind == "int":
+            return int(text)
+        if self.kind == "bool":
+            if text not in ("true", "false"):
+                raise InputError(f"column {self.name}: {text!r} is not true or false")
+            return text == "true"
+        return text
+
+
+@dataclass
+class Campaign:
+    """What a campaign computes: its name, table columns and identifying parameters.
+
+    Attributes
+    ----------
+    name : str
+        E.g. "sim-validate validate", "synth sweep".
+    key : str
+        The column holding each task's key (an int column).
+    columns : sequence of Column
+    parameters : dict
+        JSON-serialisable description of everything the rows depend on; a resume folder must
+        hold the same.
+    passed : str, optional
+        A bool column whose false value marks a failed task (a run that did not converge, a
+        point not certified), counted on the progress line.
+    """
+
+    name: str
+    key: str
+    columns: tuple
+    parameters: dict
+    passed: str = ""
+
+    def __post_init__(self):
+        self.columns = tuple(self.columns)
+        names = [c.name for c in self.columns]
+        if self.key not in names:
+            raise InputError(f"{self.name}: the key column {self.key!r} is not a column")
+        if len(set(names)) != len(names):
+            raise InputError(f"{self.name}: duplicate column names")
+
+    def manifest(self, tasks):
+        return {"campaign": self.name, "key": self.key,
+                "columns": [[c.name, c.kind] for c in self.columns],
+                "parameters": self.parameters, "tasks": tasks}
+
+    def line(self, row):
+        buffer = io.StringIO()
+        csv.writer(buffer, lineterminator="\n").writerow(
+            [c.render(row.get(c.name)) for c in self.columns])
+        return buffer.getvalue()
+
+    def header(self):
+        return ",".join(c.name for c in self.columns) + "\n"
+
+
+def read_rows(directory, campaign):
+    """The complete rows of ``directory/rows.csv`` (``{key: row}``), dropping a torn last line.
+    """
+    path = Path(directory) / "rows.csv"
+    if not path.exists():
+        return {}
+    text = path.read_text(encoding="utf-8")
+    if text and not text.endswith("\n"):   # a line cut by a killed process
+        text = text[:text.rfind("\n") + 1]
+    lines = text.splitlines()
+    if not lines:
+        return {}
+    if lines[0] + "\n" != campaign.header():
+        raise InputError(f"{path}: its columns are not this campaign's "
+                         f"({lines[0][:60]!r})")
+    rows = {}
+    for number, fields in enumerate(csv.reader(lines[1:]), start=2):
+        if len(fields) != len(campaign.columns):
+            raise InputError(f"{path}:{number}: {len(fields)} fields, expected "
+                             f"{len(campaign.columns)}")
+        try:
+            row = {c.name: c.parse(f) for c, f in zip(campaign.columns, fields)}
+        except ValueError as exc:
+            raise InputError(f"{path}:{number}: {exc}") from None
+        rows[row[campaign.key]] = row
+    return rows
+
+
+def _prepare(directory, campaign, n_tasks, resume):
+    """Create or check the folder; return the rows already done."""
+    directory = Path(directory)
+    manifest_path = directory / "manifest.json"
+    wanted = campaign.manifest(n_tasks)
+    if resume:
+        if not manifest_path.exists():
+            raise InputError(f"--resume {directory}: no campaign there (no manifest.json)")
+        try:
+            import json
+
+            found = json.loads(manifest_path.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{manifest_path}: unreadable ({exc})") from None
+        for field in ("campaign", "key", "columns", "parameters", "tasks"):
+            if found.get(field) != wanted[field]:
+                detail = field
+                if field == "parameters" and isinstance(found.get(field), dict):
+                    differ = sorted(k for k in set(found[field]) | set(wanted[field])
+                                    if found[field].get(k) != wanted[field].get(k))
+                    detail = "parameters " + ", ".join(differ)
+                raise InputError(f"--resume {directory}: a different campaign ({detail} "
+                                 "differ); nothing was changed")
+        return read_rows(directory, campaign)
+    if directory.exists() and any(directory.iterdir()):
+        raise InputError(f"{directory}: not empty; give an empty or new folder, or --resume it")
+    try:
+        directory.mkdir(parents=True, exist_ok=True)
+        atomic_write_text(manifest_path, dumps_json(wanted) + "\n")
+    except OSError as exc:
+        raise InputError(f"{directory}: cannot write ({exc.strerror or exc})") from None
+    return {}
+
+
+def _call(function, context, params):
+    return function(context, params)
+
+
+def _connect(address):
+    """A client of the scheduler at ``address``, or InputError within CONNECT_TIMEOUT."""
+    from distributed import Client
+
+    try:
+        return Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+    except (OSError, TimeoutError) as exc:
+        raise InputError(f"--scheduler {address}: no Dask scheduler answers within "
+                         f"{CONNECT_TIMEOUT:g} s ({type(exc).__name__})") from None
+    except ValueError as exc:   # a malformed address
+        raise InputError(f"--scheduler {address}: {exc}") from None
+
+
+def probe_scheduler(scheduler=None):
+    """Refuse, before any work, a scheduler (given or ``$DASK_SCHEDULER_ADDRESS``) that does
+    not answer within :data:`CONNECT_TIMEOUT` (:class:`~synth.exceptions.InputError`)."""
+    address = scheduler or os.environ.get(SCHEDULER_ENV)
+    if address:
+        _connect(address).close()
+
+
+class _Engine:
+    """The Dask client of a campaign: on a local cluster it owns, or on a given scheduler.
+
+    The local cluster runs in a host process (:mod:`synth.campaign_cluster`) started in a
+    session of its own, so that the SIGINT of a Ctrl-C at a terminal reaches this process and
+    not the workers; :meth:`close` closes the host's standard input, and the host closes the
+    cluster and exits (it is killed after :data:`HOST_GRACE` seconds otherwise).
+    """
+
+    def __init__(self, jobs, scheduler):
+        self.host = None
+        self.client = None
+        if scheduler:
+            self.client = _connect(scheduler)
+            return
+        import subprocess
+        import tempfile
+
+        from .campaign_cluster import die_with_parent
+
+        self._log = tempfile.TemporaryFile()
+        try:
+            self.host = subprocess.Popen(
+                [sys.executable, "-m", "synth.campaign_cluster", str(jobs)],
+                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log,
+                start_new_session=True, preexec_fn=die_with_parent)
+            address = self.host.stdout.readline().decode().strip()
+            if not address:
+                self.host.wait(HOST_GRACE)
+                self._log.seek(0)
+                last = (self._log.read().decode(errors="replace").strip().splitlines()
+                        or ["no message"])[-1]
+                raise CampaignError(f"the local Dask cluster did not start: {last}")
+            from distributed import Client
+
+            self.client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+        except BaseException:
+            self.close()
+            raise
+
+    def close(self):
+        try:
+            if self.client is not None:
+                self.client.close()
+        finally:
+            if self.host is not None:
+                try:
+                    self.host.stdin.close()
+                    self.host.wait(HOST_GRACE)
+                except Exception:   # stuck, or interrupted again: no process is left behind
+                    self.host.kill()
+                    self.host.wait()
+                self._log.close()
+
+
+def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
+                 directory=None, resume=False, progress=None):
+    """Run the tasks and return ``{key: row}`` for all of them.
+
+    Parameters
+    ----------
+    campaign : Campaign
+    function : callable
+        ``function(context, params) -> dict`` (a module-level function: it is pickled).
+    context : object
+        Shared by every task (sent once to each worker).
+    tasks : sequence of (int, dict)
+        ``(key, params)``; keys unique.
+    jobs : int
+        Local worker processes; 1 runs in this process (unless ``scheduler`` is given).
+    scheduler : str, optional
+        Address of an existing Dask scheduler (default: ``$DASK_SCHEDULER_ADDRESS``, if set).
+    directory : path, optional
+        Where the rows stream (``rows.csv``, ``manifest.json``, then ``results.csv``).
+    resume : bool
+        Continue the campaign in ``directory``.
+    progress : synth.progress.Progress or None
+
+    Raises
+    ------
+    InputError
+        A directory that is not empty (without ``resume``), a resume folder of a different
+        campaign, a scheduler that does not answer.
+    CampaignError
+        A task raised (the first error, with its key), or was lost beyond its retries.
+    """
+    keys = [k for k, _ in tasks]
+    if len(set(keys)) != len(keys):
+        raise InputError(f"{campaign.name}: duplicate task keys")
+    scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
+    done = _prepare(directory, campaign, len(tasks), resume) if directory is not None else {}
+    stray = set(done) - set(keys)
+    if stray:
+        raise InputError(f"--resume {directory}: rows for keys this campaign does not have "
+                         f"({sorted(stray)[:3]})")
+    todo = [(k, p) for k, p in tasks if k not in done]
+    if progress:
+        progress.update(len(done))
+    rows = dict(done)
+    stream = None
+    if directory is not None:
+        path = Path(directory) / "rows.csv"
+        fresh = not path.exists() or path.stat().st_size == 0
+        if not fresh:
+            _truncate_torn_line(path)
+        stream = open(path, "a", encoding="utf-8", newline="")
+        if fresh:
+            stream.write(campaign.header())
+            stream.flush()
+    try:
+        if todo:
+            if jobs == 1 and not scheduler:
+                _run_here(campaign, function, context, todo, rows, stream, progress)
+            else:
+                _run_dask(campaign, function, context, todo, rows, stream, progress, jobs,
+                          scheduler)
+    finally:
+        if stream is not None:
+            stream.close()
+    if directory is not None:
+        table = campaign.header() + "".join(campaign.line(rows[k]) for k in sorted(rows))
+        atomic_write_text(Path(directory) / "results.csv", table)
+    return {k: rows[k] for k in sorted(rows)}
+
+
+def _truncate_torn_line(path):
+    data = path.read_bytes()
+    if data and not data.endswith(b"\n"):
+        with open(path, "r+b") as fh:
+            fh.truncate(data.rfind(b"\n") + 1)
+
+
+def _record(campaign, key, row, rows, stream):
+    row = dict(row)
+    row[campaign.key] = key
+    rows[key] = {c.name: c.parse(c.render(row.get(c.name))) for c in campaign.columns}
+    if stream is not None:
+        stream.write(campaign.line(row))   # one line per row, then flushed: complete rows only
+        stream.flush()
+
+
+def _status(campaign, rows, pending):
+    """The progress line's text: tasks pending and rows that failed (``campaign.passed``)."""
+    text = f"{pending} pending"
+    if campaign.passed:
+        text += f", {sum(r[campaign.passed] is False for r in rows.values())} failed"
+    return text
+
+
+def _run_here(campaign, function, context, todo, rows, stream, progress):
+    for finished, (key, params) in enumerate(todo, start=1):
+        try:
+            row = function(context, params)
+        except SynthError:
+            raise
+        except Exception as exc:
+            raise CampaignError(f"{campaign.name}: task {key}: {type(exc).__name__}: "
+                                f"{exc}") from exc
+        _record(campaign, key, row, rows, stream)
+        if progress:
+            progress.update(1, status=_status(campaign, rows, len(todo) - finished))
+
+
+def _run_dask(campaign, function, context, todo, rows, stream, progress, jobs, scheduler):
+    from distributed import as_completed
+    from distributed.client import FutureCancelledError
+
+    engine = _Engine(jobs, scheduler)
+    futures = []
+    try:
+        client = engine.client
+        shared = client.scatter(context, broadcast=True, hash=False)
+        token = f"{campaign.name.replace(' ', '-')}-{time.time_ns()}"
+        by_future = {}
+        for key, params in todo:
+            # no retries of a task that raises (the runs are deterministic); a task lost with
+            # its worker is rescheduled by the scheduler, up to its allowed-failures
+            fut = client.submit(_call, function, shared, params, key=f"{token}-{key}",
+                                pure=False)
+            by_future[fut.key] = key
+            futures.append(fut)
+        for finished, fut in enumerate(as_completed(futures, loop=client.loop), start=1):
+            key = by_future[fut.key]
+            try:
+                row = fut.result()
+            except (SynthError, FutureCancelledError):
+                raise
+            except Exception as exc:   # the task raised: the campaign fails with its key
+                raise CampaignError(f"{campaign.name}: task {key}: {type(exc).__name__}: "
+                                    f"{exc}") from exc
+            _record(campaign, key, row, rows, stream)
+            if progress:
+                progress.update(1, status=_status(campaign, rows, len(futures) - finished))
+    finally:
+        for fut in futures:
+            fut.release()
+        engine.close()

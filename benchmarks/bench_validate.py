@@ -6,6 +6,7 @@ Run: python benchmarks/bench_validate.py [--runs 1000]
 
 import argparse
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -24,8 +25,10 @@ def main():
     proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
     seconds = time.perf_counter() - start
     report = json.loads(proc.stdout)
+    # the JSON holds no job count (a seeded validation prints the same bytes whatever --jobs):
+    # the default is every core
     print(f"sim-validate validate, {args.runs} runs of the default example "
-          f"({report['duration']:g} s simulated each) on {report['jobs']} processes: "
+          f"({report['duration']:g} s simulated each) on {os.cpu_count()} workers: "
           f"{seconds:.1f} s wall (target < 60 s); {report['passed']}/{report['runs']} passed, "
           f"worst decay rate {report['worst_decay_rate']:.3g} 1/s")
 

@@ -28,11 +28,34 @@ to a few ulps for every θ s, including the tiny θ that Theorem 24 certifies.
 
 A sample of link ``(i, j)`` touches one predictor only: ``p ← r̂'_ij - r'_j`` and, through the
 aggregate, ``P_i += w_l Δp`` — a rank-one update of the state.  Each event therefore costs the
-propagation of the receiver and the sender to the event time (two closed-form updates of five
-numbers per spatial component) and of the link itself; agents that are not involved are left
-alone and brought up to date lazily.  States at the output instants are reconstructed afterwards,
-vectorised, from the logged post-event states by the same closed form.  The spatial components
-are independent (everything is ``⊗ I_m``) and are propagated one after the other.
+propagation of the receiver and of the sampled link to the event time (two closed-form updates)
+and one evaluation of the sender's position ``r'_j(t)`` by the same closed form (the sender does
+not jump, so its state is not committed); agents that are not involved are left alone and brought
+up to date lazily.  States at the output instants are reconstructed afterwards, vectorised, from
+the logged post-event states by the same closed form.  The spatial components are independent
+(everything is ``⊗ I_m``) and are propagated one after the other.
+
+No drift: the aggregates are re-summed from the link states
+-----------------------------------------------------------
+What is propagated is, per follower, ``[r', v']`` and its aggregate ``(R, V, P)`` and, per link,
+``[r̂', v̂', p]``.  The aggregate is carried from event to event (its own closed-form flow, plus
+``w_l Δp`` at each sample of a link), and every :data:`_RESUM_ROUNDS` rounds of a follower's
+links it is re-summed, ``(R, V, P) ← Σ_l w_l (r̂'_l, v̂'_l, p_l)``, from the link states brought
+to the event time.  Carried alone, the aggregate accumulates the rounding of every event in the
+difference ``(R, V) - Σ_l w_l (r̂'_l, v̂'_l)``, which no sample corrects: it obeys the observer
+flow without reset, so it never decays, and it acts on the followers as a constant input.  On
+the default example (Figure 2.3, gains (13, 1.2, 1), sampling in (0.01, 0.1) s, leader at rest)
+the tracking error ``Σ ||e_i||`` then stopped decaying at about 1e-13 of its initial value (45 s)
+and grew linearly afterwards (3e-13 at 200 s, 9e-13 at 600 s).  Re-summed, the difference only
+holds the rounding of the last few rounds, relative to the size of the state then, so a
+converging run keeps its decay rate down to the floating-point floor of its *own* magnitude:
+the same example decays to about 1e-160 of its initial error in 600 s, and its states stay
+within 2e-14 (relative) of an 80-bit extended-precision propagation (120 s compared; carried,
+the difference grew to 3e-12 absolute, i.e. 1e17 times the state).  In these formation
+coordinates that floor is a few ulps of the largest of ``|r'|``, ``|v'|``: a leader at rest at
+the origin leaves no floor but underflow; a leader far from the origin, or moving, floors the
+tracking error at a few ulps of ``|x_0|``, which the output ``x_i - x_0`` (formed from the
+absolute states) could not resolve anyway.
 """
 
 import math
@@ -44,6 +67,16 @@ __all__ = ["phi_functions", "phi_functions_array", "ExactLog", "run_exact",
 
 #: A state whose magnitude exceeds this multiple of the initial scale is declared diverged.
 DIVERGENCE_FACTOR = 1e10
+
+#: Samples per active link between two re-summations of a follower's aggregate ``(R, V, P)``
+#: from its links' states (the follower's period in events is this times its number of active
+#: links).  Often enough that the aggregate carries only the rounding of a stretch short against
+#: the decay time: 16 rounds of the default example's mean sampling interval (0.055 s) last
+#: 0.9 s, against 1/α ≈ 1.6 s, and its states then agree with an 80-bit extended-precision
+#: propagation to 2e-14 (relative) over 120 s, as with a re-summation at every event (64
+#: rounds: 6e-13, 256 rounds: 2e-9).  Rarely enough that bringing the other links to the event
+#: time costs 1 to 3 % of a run (measured on the default example and on random graphs).
+_RESUM_ROUNDS = 16
 
 _INV_FACT = [1.0 / math.factorial(k) for k in range(30)]
 #: Taylor terms of φ_4 for |z| < 1/2 (remainder < 2^-12/16! ≈ 1e-17, below an ulp of φ_4).
@@ -166,6 +199,12 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
               leader_switch=None):
     """Propagate one spatial component exactly through all sampling events.
 
+    What is propagated: per follower ``[r', v']`` and its aggregate ``(R, V, P)``, per link the
+    observer ``[r̂', v̂', p]``, each at its own time and brought to an event's time when the
+    event involves it.  The aggregate of a follower is re-summed from its links' states every
+    :data:`_RESUM_ROUNDS` rounds of its samples, so that it carries no rounding from earlier
+    than that (see "No drift" in the module notes).
+
     Parameters
     ----------
     model : LoopModel
@@ -207,6 +246,11 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
     link_of_agent = [[] for _ in range(N)]
     for k in range(L):
         link_of_agent[recv[k]].append(k)
+    # per follower: ``(link, weight)`` of its links active in the current topology, and the
+    # events (its samples) between two re-summations of its aggregate and left until the next
+    active_links = [[] for _ in range(N)]
+    resum_period = [0] * N
+    until_resum = [0] * N
     aR = [0.0] * N
     aV = [0.0] * N
     aP = [0.0] * N
@@ -218,8 +262,8 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
     expm1, exp = math.expm1, math.exp
     c3 = 1.0 / 6.0
 
-    # The two closures below inline phi_functions (same formulas) for speed: they run once or
-    # twice per sampling event.
+    # advance_agent, sender_position and advance_link inline phi_functions (same formulas) for
+    # speed: each runs about once per sampling event.
     def advance_agent(i, t):
         s = t - at[i]
         if s <= 0.0:
@@ -262,6 +306,50 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
         aV[i] = V - th2 * I1 * P
         aP[i] = q * P
         at[i] = t
+
+    def sender_position(j, t):
+        """Position ``r'_j(t)`` of follower ``j`` by the closed form, its state left at ``at[j]``
+        (a sender does not jump: there is nothing to commit)."""
+        s = t - at[j]
+        if s <= 0.0:
+            return ar[j]
+        z = -two_theta * s
+        if z > -0.5:
+            p4 = (((((((((((7.647163731819816e-13
+                ) * z + 1.1470745597729725e-11
+                ) * z + 1.6059043836821613e-10
+                ) * z + 2.08767569878681e-09
+                ) * z + 2.505210838544172e-08
+                ) * z + 2.755731922398589e-07
+                ) * z + 2.7557319223985893e-06
+                ) * z + 2.48015873015873e-05
+                ) * z + 0.0001984126984126984
+                ) * z + 0.001388888888888889
+                ) * z + 0.008333333333333333
+                ) * z + 0.041666666666666664
+            p3 = c3 + z * p4
+        else:
+            p1 = expm1(z) / z
+            p2 = (p1 - 1.0) / z
+            p3 = (p2 - 0.5) / z
+            p4 = (p3 - c3) / z
+        ss = s * s
+        sss = ss * s
+        I3, I4 = sss * p3, sss * s * p4
+        R, V, P = aR[j], aV[j], aP[j]
+        return ar[j] + av[j] * s - a_gain * (R * ss * 0.5 + V * sss * c3
+                                             - (two_theta * I3 + th2 * I4) * P) \
+            - b_gain * (V * ss * 0.5 - th2 * I3 * P)
+
+    def resum_aggregate(i, t):
+        """``(R, V, P)`` of follower ``i`` afresh from its active links, brought to ``t``."""
+        R = V = P = 0.0
+        for k, wk in active_links[i]:
+            advance_link(k, t)
+            R += wk * lr[k]
+            V += wk * lv[k]
+            P += wk * lp[k]
+        aR[i], aV[i], aP[i] = R, V, P
 
     def advance_link(k, t):
         s = t - lt[k]
@@ -324,14 +412,9 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
                     link_log[k].extend((seg_start, lr[k], lv[k], lp[k]))
         # aggregates with this topology's weights, from link states at the segment start
         for i in range(N):
-            R = V = P = 0.0
-            for k in link_of_agent[i]:
-                if active[k]:
-                    wk = w[k]
-                    R += wk * lr[k]
-                    V += wk * lv[k]
-                    P += wk * lp[k]
-            aR[i], aV[i], aP[i] = R, V, P
+            active_links[i] = [(k, w[k]) for k in link_of_agent[i] if active[k]]
+            resum_period[i] = until_resum[i] = _RESUM_ROUNDS * len(active_links[i])
+            resum_aggregate(i, seg_start)
             log_agent(i)
         for e in range(first, end):
             t = times[e]
@@ -345,12 +428,14 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
             elif j - 1 == i:
                 rj = ar[i]
             else:
-                # the sender is only advanced (no jump, so no log entry is needed)
-                advance_agent(j - 1, t)
-                rj = ar[j - 1]
+                rj = sender_position(j - 1, t)
             p_new = lr[k] - rj
             aP[i] += w[k] * (p_new - lp[k])
             lp[k] = p_new
+            until_resum[i] -= 1
+            if not until_resum[i]:
+                until_resum[i] = resum_period[i]
+                resum_aggregate(i, t)
             log_agent(i)
             link_log[k].extend((t, lr[k], lv[k], p_new))
             if not (abs(ar[i]) < limit and abs(av[i]) < limit):

@@ -88,6 +88,14 @@ def test_simulation_follows_the_certified_loop(seed):
                                    atol=1e-9 * np.abs(now).max())
 
 
+#: Agreement of the spectral radii.  The matrices agree to 1e-15 (asserted at 1e-9 above), but
+#: the slowest eigenvalue of these loops can be (nearly) double — repeated modes along a chain
+#: of the graph — and a perturbation δ of a matrix moves a double eigenvalue by about √δ:
+#: 1e-15 of rounding gives up to ~3e-8 (1.2e-7 measured on case 1 after the simulator's
+#: re-summation changed its rounding).  1e-6 still fails a c̄ changed by 1e-4.
+SPECTRAL_RTOL = 1e-6
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_the_two_monodromies_are_equal(seed):
     """The monodromy measured on sim_validate against synth's, with their spectral radii.
@@ -98,8 +106,8 @@ def test_the_two_monodromies_are_equal(seed):
     basis Z1, sim_validate's monodromy is M_sim = Z1⁺ Z2 and synth's is M = Z1⁺ Φ Z1.
     Asserted: Z2 lies in the span of Z1 (relative 1e-9; measured 2e-11, so that span is
     invariant), M_sim = M to relative 1e-9 (measured 4e-15: rounding of both propagations
-    amplified by cond(Z1) < 1e5), and ρ(M_sim) = ρ(Φ) to relative 1e-9 (measured 1e-12: the
-    slowest mode of Φ is reached from z = 0).
+    amplified by cond(Z1) < 1e5), and ρ(M_sim) = ρ(Φ) to relative :data:`SPECTRAL_RTOL`
+    (the slowest mode of Φ is reached from z = 0).
     """
     net, gains, rng = _random_case(100 + seed)
     links = sorted(link_weights(net))
@@ -121,7 +129,7 @@ def test_the_two_monodromies_are_equal(seed):
     assert np.abs(M_sim - M).max() <= 1e-9 * np.abs(M).max()
     rho_sim = np.abs(np.linalg.eigvals(M_sim)).max()
     rho = np.abs(np.linalg.eigvals(Phi)).max()
-    assert rho_sim == pytest.approx(rho, rel=1e-9)
+    assert rho_sim == pytest.approx(rho, rel=SPECTRAL_RTOL)
     assert 0 < rho < 1        # these gains and T give a stable pattern: the test is not vacuous
 
 

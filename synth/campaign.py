@@ -44,7 +44,7 @@ from pathlib import Path
 from .exceptions import InputError, SynthError
 from .fileio import atomic_write_text, dumps_json
 
-__all__ = ["Column", "Campaign", "run_campaign", "read_rows", "probe_scheduler",
+__all__ = ["Column", "Campaign", "Engine", "run_campaign", "read_rows", "probe_scheduler",
            "SCHEDULER_ENV", "CONNECT_TIMEOUT", "HOST_GRACE", "CampaignError"]
 
 #: The environment variable naming a Dask scheduler to connect to (Dask's own convention).
@@ -239,7 +239,7 @@ def probe_scheduler(scheduler=None):
         _connect(address).close()
 
 
-class _Engine:
+class _DaskEngine:
     """The Dask client of a campaign: on a local cluster it owns, or on a given scheduler.
 
     The local cluster runs in a host process (:mod:`synth.campaign_cluster`) started in a
@@ -279,6 +279,39 @@ class _Engine:
             self.close()
             raise
 
+    def run(self, name, function, context, tasks):
+        """Submit the tasks and yield ``(key, row)`` as they complete (see :class:`Engine`).
+        """
+        from distributed import as_completed
+        from distributed.client import FutureCancelledError
+
+        client = self.client
+        [shared] = client.scatter([context], broadcast=True, hash=False)   # one future
+        token = f"{name.replace(' ', '-')}-{time.time_ns()}"
+        by_future, futures = {}, []
+        try:
+            for key, params in tasks:
+                # no retries of a task that raises (the runs are deterministic); a task lost
+                # with its worker is rescheduled by the scheduler, up to its allowed-failures
+                fut = client.submit(_call, function, shared, params, key=f"{token}-{key}",
+                                    pure=False)
+                by_future[fut.key] = key
+                futures.append(fut)
+            for fut in as_completed(futures, loop=client.loop):
+                key = by_future[fut.key]
+                try:
+                    row = fut.result()
+                except (SynthError, FutureCancelledError):
+                    raise
+                except Exception as exc:   # the task raised: the batch fails with its key
+                    raise CampaignError(f"{name}: task {key}: {type(exc).__name__}: "
+                                        f"{exc}") from exc
+                yield key, row
+        finally:
+            for fut in futures:
+                fut.release()
+            shared.release()
+
     def close(self):
         try:
             if self.client is not None:
@@ -295,7 +328,7 @@ class _Engine:
 
 
 def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
-                 directory=None, resume=False, progress=None):
+                 directory=None, resume=False, progress=None, engine=None):
     """Run the tasks and return ``{key: row}`` for all of them.
 
     Parameters
@@ -316,6 +349,9 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
     resume : bool
         Continue the campaign in ``directory``.
     progress : synth.progress.Progress or None
+    engine : Engine, optional
+        An open engine to run on (then ``jobs`` and ``scheduler`` are not used, and the
+        engine is left open).
 
     Raises
     ------
@@ -328,7 +364,6 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
     keys = [k for k, _ in tasks]
     if len(set(keys)) != len(keys):
         raise InputError(f"{campaign.name}: duplicate task keys")
-    scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
     done = _prepare(directory, campaign, len(tasks), resume) if directory is not None else {}
     stray = set(done) - set(keys)
     if stray:
@@ -348,16 +383,20 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
         if fresh:
             stream.write(campaign.header())
             stream.flush()
+    own = engine is None and bool(todo)
     try:
         if todo:
-            if jobs == 1 and not scheduler:
-                _run_here(campaign, function, context, todo, rows, stream, progress)
-            else:
-                _run_dask(campaign, function, context, todo, rows, stream, progress, jobs,
-                          scheduler)
+            engine = Engine(jobs, scheduler) if own else engine
+            results = engine.run(campaign.name, function, context, todo)
+            for finished, (key, row) in enumerate(results, start=1):
+                _record(campaign, key, row, rows, stream)
+                if progress:
+                    progress.update(1, status=_status(campaign, rows, len(todo) - finished))
     finally:
         if stream is not None:
             stream.close()
+        if own:
+            engine.close()
     if directory is not None:
         table = campaign.header() + "".join(campaign.line(rows[k]) for k in sorted(rows))
         atomic_write_text(Path(directory) / "results.csv", table)
@@ -388,51 +427,52 @@ def _status(campaign, rows, pending):
     return text
 
 
-def _run_here(campaign, function, context, todo, rows, stream, progress):
-    for finished, (key, params) in enumerate(todo, start=1):
-        try:
-            row = function(context, params)
-        except SynthError:
-            raise
-        except Exception as exc:
-            raise CampaignError(f"{campaign.name}: task {key}: {type(exc).__name__}: "
-                                f"{exc}") from exc
-        _record(campaign, key, row, rows, stream)
-        if progress:
-            progress.update(1, status=_status(campaign, rows, len(todo) - finished))
+class Engine:
+    """Where a campaign's tasks run: this process, a local Dask cluster, or a scheduler.
+
+    ``Engine(1)`` runs tasks here in order and starts nothing; ``Engine(jobs)`` with
+    ``jobs > 1`` starts a local cluster (see :class:`_DaskEngine`), and ``scheduler`` (or
+    ``$DASK_SCHEDULER_ADDRESS``) connects to an existing one.  One engine serves several
+    batches (``synth tune`` evaluates its candidates step by step on one cluster); use it as
+    a context manager so that what it started is stopped.
+    """
+
+    def __init__(self, jobs=1, scheduler=None):
+        scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
+        self.dask = None if (jobs == 1 and not scheduler) else _DaskEngine(jobs, scheduler)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        if self.dask is not None:
+            self.dask.close()
+            self.dask = None
+
+    def run(self, name, function, context, tasks):
+        """Yield ``(key, row)`` for ``tasks`` (``(key, params)`` pairs) as they finish (in
+        key order in this process).  A task that raises stops the batch with a
+        :class:`CampaignError` naming its key (a :class:`~synth.exceptions.SynthError` passes
+        through as it is)."""
+        if self.dask is None:
+            for key, params in tasks:
+                yield key, _guarded(name, key, function, context, params)
+            return
+        yield from self.dask.run(name, function, context, tasks)
+
+    def map(self, function, context, params, name="tasks"):
+        """``[function(context, p) for p in params]``, evaluated on the engine."""
+        rows = dict(self.run(name, function, context, list(enumerate(params))))
+        return [rows[k] for k in range(len(params))]
 
 
-def _run_dask(campaign, function, context, todo, rows, stream, progress, jobs, scheduler):
-    from distributed import as_completed
-    from distributed.client import FutureCancelledError
-
-    engine = _Engine(jobs, scheduler)
-    futures = []
+def _guarded(name, key, function, context, params):
     try:
-        client = engine.client
-        shared = client.scatter(context, broadcast=True, hash=False)
-        token = f"{campaign.name.replace(' ', '-')}-{time.time_ns()}"
-        by_future = {}
-        for key, params in todo:
-            # no retries of a task that raises (the runs are deterministic); a task lost with
-            # its worker is rescheduled by the scheduler, up to its allowed-failures
-            fut = client.submit(_call, function, shared, params, key=f"{token}-{key}",
-                                pure=False)
-            by_future[fut.key] = key
-            futures.append(fut)
-        for finished, fut in enumerate(as_completed(futures, loop=client.loop), start=1):
-            key = by_future[fut.key]
-            try:
-                row = fut.result()
-            except (SynthError, FutureCancelledError):
-                raise
-            except Exception as exc:   # the task raised: the campaign fails with its key
-                raise CampaignError(f"{campaign.name}: task {key}: {type(exc).__name__}: "
-                                    f"{exc}") from exc
-            _record(campaign, key, row, rows, stream)
-            if progress:
-                progress.update(1, status=_status(campaign, rows, len(futures) - finished))
-    finally:
-        for fut in futures:
-            fut.release()
-        engine.close()
+        return function(context, params)
+    except SynthError:
+        raise
+    except Exception as exc:
+        raise CampaignError(f"{name}: task {key}: {type(exc).__name__}: {exc}") from exc

@@ -426,7 +426,7 @@ def min_destabilising_tau(system, pattern, tau_m=0.0, rel_tol=1e-4, flow=None):
     """
     flow = flow if flow is not None else _Flow(system)
     if growth_rate(system, pattern, flow) <= 0:
-        raise ValueError("the pattern does not grow")
+        raise InputError("min_destabilising_tau: the pattern does not grow (growth rate <= 0)")
     hi = 1.0
     lo = tau_m / pattern.shortest_gap() * (1 + 2 * BOUND_MARGIN) if tau_m > 0 else 0.0
     note = "bisection on the scale of the best pattern"
@@ -471,7 +471,10 @@ def pattern_schedule(pattern, links, duration, tau_m, tau_M):
         out[link] = t[:after[0] + 1] if after.size else t
         gaps = np.diff(out[link])
         if np.any(gaps <= tau_m) or np.any(gaps >= tau_M):
-            raise ValueError(f"link {link}: the unrolled pattern leaves (tau_m, tau_M)")
+            # e.g. tau_M < 2 tau_m: the extra first sample at half the first gap falls below
+            # tau_m; no schedule of this pattern starting with every link at t = 0 exists
+            raise InputError(f"link {link}: the unrolled pattern leaves (tau_m, tau_M) = "
+                             f"({tau_m:g}, {tau_M:g}) s; no schedule can be written")
     return out
 
 

@@ -37,9 +37,16 @@ Methods (``method=`` registry :data:`METHODS`)
     imposed at the ``2^L`` vertices, for up to :data:`VERTEX_LIMIT` clocks.
 ``"clock"`` — a clock-dependent quadratic Lyapunov function [Bri13]_ for one clock (e.g.
     synchronous sampling): ``V = ζ^T 𝒫(d) ζ`` with ``𝒫`` piecewise linear on a uniform grid of
-    ``segments`` intervals of ``[0, τ_M]``; flow ``-𝒫' + He(𝒫 M) + 2α𝒫 ≺ 0`` at both ends of
-    every segment (exact: affine in d there) and jump ``J 𝒫(h) J ⪯ 𝒫(0)`` for every
-    ``h ∈ [τ_m, τ_M]`` (at the grid nodes, with τ_m added: exact for the same reason).
+    ``segments`` intervals of ``[0, τ_M]`` (``d`` the time to the next instant); ``𝒫(d_j) ≻ 0``
+    at every node (so ``V >= c ||ζ||²``, ``c = min_j λ_min(𝒫(d_j))``); flow
+    ``-𝒫' + He(𝒫 M) + 2α𝒫 ≺ 0`` at both ends of every segment (exact: affine in d there) and
+    jump ``J 𝒫(h) J ⪯ 𝒫(0)`` for every ``h ∈ [τ_m, τ_M]``, imposed at the nodes from the one
+    at or below ``τ_m`` (exact for the same reason).  When that node is node 0 (``τ_m <
+    τ_M / K``, e.g. ``τ_m = 0``) the jump at ``h -> 0`` is ``J 𝒫(0) J ⪯ 𝒫(0)``, which holds
+    exactly when the ``ξz`` block of ``𝒫(0)`` is zero: that block is fixed to zero.  (Node 0
+    used to be skipped, which left intervals shorter than ``τ_M / K`` uncovered when ``τ_m <
+    τ_M / K``; on the standard benchmark the solver's ``𝒫(0)`` had that block zero anyway, and
+    the certified 1.6542 s is unchanged.)
 
 What the wirtinger method leaves out: its functional is ``ξ^T P ξ`` plus the Wirtinger term
 alone.  The published Wirtinger-based figure on the standard benchmark, 1.69 s [LF12]_, and the
@@ -49,10 +56,17 @@ reproduced here; this implementation certifies 1.365 s.  The ``looped`` method c
 of that kind (1.532 s), and for a single clock the lifted certificate of :mod:`synth.lifted`
 reaches 1.7293 s against the exact periodic limit 1.72941 s.
 
-Every solution is re-verified outside the solver: the LMI matrices are assembled again in numpy
-from the returned variables (from the definitions above, not from the solver's data) and must be
-negative definite (Lyapunov matrices positive definite) with a margin scaled to their norm; an
-inaccurate or failed solve is "not certified", never "certified".
+Every solution is re-verified outside the solver (:func:`verify_values`): the LMI matrices are
+assembled again in numpy from the returned variables (from the definitions above, not from the
+solver's data).  A strict condition (``Φ ≺ 0``, ``P ≻ 0``, and the clock method's jump, checked
+as ``J 𝒫 J - 𝒫(0) ≺ 0`` so that its ``⪯`` is proved) must hold with a relative margin above
+``max(VERIFY_TOLERANCE, rounding bound)`` (:func:`negative_definite`, :func:`rounding_bound`:
+the error of the computed eigenvalue of the assembled matrix); a non-strict ``W ⪰ 0`` is proved,
+or made certain by a shift of at most three rounding bounds that the strict LMI must then absorb
+(:func:`semidefinite_part`).  The outcome is a :class:`CertificateStatus`: a margin that is
+positive but not above its tolerance is ``MARGIN_BELOW_TOLERANCE`` ("not certified (margin below
+tolerance)"), an inaccurate or failed solve ``SOLVER_FAILED``; only ``CERTIFIED`` is
+"certified".
 
 References
 ----------
@@ -71,10 +85,12 @@ References
    Automatica 49(11), 2013.
 """
 
+import enum
 import itertools
 import math
 import time
 import warnings
+from collections import OrderedDict
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -82,23 +98,86 @@ import scipy.sparse as sps
 
 from .exceptions import InputError
 
-__all__ = ["METHODS", "Certificate", "certify", "lkf_matrix", "max_tau_M", "decay_rate",
-           "ultimate_bound", "VERTEX_LIMIT", "VERIFY_TOLERANCE"]
+__all__ = ["METHODS", "Certificate", "CertificateStatus", "Check", "Verification", "certify",
+           "verify_certificate", "verify_values", "lkf_matrix", "lkf_scale", "max_tau_M",
+           "decay_rate", "ultimate_bound", "rounding_bound", "negative_definite",
+           "negative_definite_stack",
+           "positive_definite", "semidefinite_part", "verdict", "VERTEX_LIMIT",
+           "VERIFY_TOLERANCE", "EPS"]
 
 #: Up to this many clocks the looped method imposes its LMI at every vertex (2^L of them).
 VERTEX_LIMIT = 3
-#: Relative margin the verification demands: λ_max(Φ) <= -tol ||Φ||, λ_min(P) >= tol ||P||.
+#: Machine epsilon of IEEE double precision (``2^-52``; the unit roundoff is ``EPS / 2``).
+EPS = float(np.finfo(float).eps)
+#: Floor of the relative margin every strict condition must exceed in the re-verification:
+#: ``λ_max(Φ) < -tol ||Φ||₂`` for an LMI ``Φ ≺ 0``, ``λ_min(P) > tol ||P||₂`` for ``P ≻ 0``.
+#: The tolerance actually demanded is the larger of this floor and the rounding bound
+#: :func:`rounding_bound` of the condition (relative to the same norm), which is what
+#: soundness needs: a computed margin above it proves the condition in exact arithmetic.  The
+#: floor exceeds that bound for every LMI the toolkit builds as long as its terms do not cancel
+#: by more than a factor 3700 (``4 · 300 · ε = 2.7e-13`` for the largest monolithic LMI of
+#: :data:`synth.netcert.MONOLITHIC_LIMIT` = 300 rows), so that no verdict hangs on the last
+#: bits of a solver's output; where the terms cancel more, the computed bound takes over.
 VERIFY_TOLERANCE = 1e-9
+#: Constant of :func:`rounding_bound`: twice the sum of the first-order constants of the
+#: assembly (``rows`` for products of inner dimension at most ``rows``, ``rows`` more for the
+#: sums of at most that many terms) and of the symmetric eigensolver (``rows``), over ``ε``
+#: rather than the unit roundoff ``ε/2``: ``2 · 3 · rows · (ε/2) <= 4 · rows · ε`` rounded up.
+ROUNDING_CONSTANT = 4.0
 #: Clarabel splits a large sparse LMI along its chordal cliques.  From this LMI size on, the
 #: non-compact form (clique overlaps kept as separate cone entries) is used: it is faster on large
 #: loops (the 207 x 207 LMI of the N = 30 cyclic benchmark: 94 s instead of 112 s) and slower on
 #: mid-sized ones (the 92 x 92 whole default loop: 38 s instead of 32 s for its τ_M bisection).
 #: Solutions are re-verified either way, so the choice affects only speed.
 LARGE_LMI = 150
-#: Strictness imposed in the solver, relative to the normalisation P ⪰ I.
+#: Strictness imposed in the solver, relative to the normalisation P ⪰ I: every strict LMI is
+#: imposed as ``Φ ⪯ -_STRICT · I``, a hundred times the verification floor at unit scale, so that
+#: an interior solution passes the re-verification (which asks for ``VERIFY_TOLERANCE`` relative
+#: to ``||Φ||``).
 _STRICT = 1e-7
+#: Strictness of the looped method's positivity ``[[P, N], [N^T, S/τ + e U/τ²]] ⪰ _POS_STRICT I``
+#: in the solver (relative to ``P ⪰ I``; the verification asks for ``VERIFY_TOLERANCE``).
+_POS_STRICT = 1e-6
 
 METHODS = ("jensen", "wirtinger", "looped", "clock")
+
+
+class CertificateStatus(str, enum.Enum):
+    """The outcome of a certification (the value is the text every report starts with).
+
+    Only :attr:`CERTIFIED` means that the independent re-verification proved every condition;
+    :attr:`MARGIN_BELOW_TOLERANCE` is the "could not decide" of a condition whose computed
+    margin is positive but not above its rounding tolerance, and it is *not* certified.
+    """
+
+    CERTIFIED = "certified"
+    #: The conditions have no solution, or a condition fails in the re-verification.
+    NOT_CERTIFIED = "not certified"
+    #: Every condition holds in floating point, but one with a margin at or below its
+    #: re-verification tolerance (three-valued: undecided is never "certified").
+    MARGIN_BELOW_TOLERANCE = "not certified (margin below tolerance)"
+    #: The solver failed or returned an inaccurate status ("optimal_inaccurate" is not
+    #: "optimal").
+    SOLVER_FAILED = "not certified (solver failure)"
+
+    def __str__(self):
+        return self.value
+
+    def message(self, detail=""):
+        """The report text: the value, then ``": detail"`` when there is one."""
+        return f"{self.value}: {detail}" if detail else self.value
+
+
+#: cvxpy statuses that mean "the conditions have no solution" (not a solver failure); the
+#: ``*_inaccurate`` ones are solver failures (not decided either way), like every other status.
+_INFEASIBLE = ("infeasible", "unbounded")
+
+
+def _solver_outcome(status):
+    """The outcome of a solve that did not return ``optimal``, with its report text."""
+    kind = (CertificateStatus.NOT_CERTIFIED if status in _INFEASIBLE
+            else CertificateStatus.SOLVER_FAILED)
+    return kind, kind.message(f"solver status {status!r}")
 
 
 @dataclass
@@ -109,18 +188,21 @@ class Certificate:
     ----------
     certified : bool
         True only when the solver returned ``optimal`` *and* the independent verification
-        passed.
+        passed (``outcome is CertificateStatus.CERTIFIED``).
     method : str
     tau_M, tau_m, alpha : float
     margin : float or None
-        The verified relative margin (min over the LMIs of ``-λ_max/||·||``).
+        The verified relative margin (min over the strict conditions of ``-λ_max/||·||``).
     status : str
-        Solver status, or why it is not certified.
+        The report text: ``outcome``'s value, then why (e.g. ``"not certified: solver status
+        'infeasible'"``).
     solve_seconds : float
     values : dict
-        The verified decision variables (numpy arrays).
+        The verified decision variables (numpy arrays), as :func:`verify_values` checked them.
     mu : float or None
         The ``L2`` gain-type constant of the ultimate-bound certificate, when computed.
+    outcome : CertificateStatus
+        Derived from ``certified`` when not given.
     """
 
     certified: bool
@@ -133,11 +215,223 @@ class Certificate:
     solve_seconds: float
     values: dict = field(default_factory=dict, repr=False)
     mu: float | None = None
+    outcome: CertificateStatus | None = None
+
+    def __post_init__(self):
+        if self.outcome is None:
+            self.outcome = (CertificateStatus.CERTIFIED if self.certified
+                            else CertificateStatus.NOT_CERTIFIED)
+        if self.certified != (self.outcome is CertificateStatus.CERTIFIED):
+            raise AssertionError("a certificate's flag and outcome disagree")  # internal
 
     def as_dict(self):
         return {"certified": self.certified, "method": self.method, "tau_M": self.tau_M,
                 "tau_m": self.tau_m, "alpha": self.alpha, "margin": self.margin,
                 "status": self.status, "solve_seconds": self.solve_seconds}
+
+
+# --------------------------------------------------------------- strict conditions, verified
+def rounding_bound(rows, scale):
+    """A bound on the error of a computed extreme eigenvalue of an assembled symmetric matrix.
+
+    ``|λ̃ - λ| <= ROUNDING_CONSTANT · rows · ε · scale`` for a matrix of ``rows`` rows that is a
+    sum of at most ``2 rows`` products of inner dimension at most ``rows``, whose factors'
+    Frobenius norms multiply to at most ``scale`` in total (``scale >= Σ_t Π ||factor||_F``),
+    its eigenvalues computed by LAPACK's symmetric solver (:func:`numpy.linalg.eigvalsh`).
+
+    Notes
+    -----
+    Assembly: a computed product obeys ``|fl(AB) - AB| <= γ_k |A||B|`` entrywise with
+    ``γ_k = k u / (1 - k u)`` (Higham, *Accuracy and Stability of Numerical Algorithms*, 2002,
+    eq. (3.13)), so ``||fl(AB) - AB||_F <= γ_k ||A||_F ||B||_F``; summing ``t`` terms adds
+    ``γ_t`` of their sum.  Eigenvalues: the symmetric eigensolver is backward stable, the
+    computed values being exact eigenvalues of ``X̃ + F`` with ``||F||₂ <= p(rows) ε ||X̃||₂``
+    (LAPACK Users' Guide, 3rd ed., §4.7; ``p(rows) = rows`` here).  Weyl's inequality adds the
+    two; :data:`ROUNDING_CONSTANT` covers the constants.
+    """
+    return ROUNDING_CONSTANT * max(int(rows), 1) * EPS * float(scale)
+
+
+@dataclass(frozen=True)
+class Check:
+    """One strict condition of a re-verification, with its margin and tolerance.
+
+    Attributes
+    ----------
+    name : str
+        The condition, as the reports name it (e.g. ``"flow LMI at node 3"``).
+    margin : float
+        ``-λ_max(X) / ||X||₂`` for ``X ≺ 0`` (``λ_min / ||X||₂`` for ``X ≻ 0``); ``-inf`` for
+        non-finite data.
+    tolerance : float
+        The relative margin the condition must exceed: ``max(VERIFY_TOLERANCE,
+        rounding_bound(rows, scale) / ||X||₂)``.
+    """
+
+    name: str
+    margin: float
+    tolerance: float
+
+    @property
+    def passed(self):
+        """The condition is proved: the margin exceeds the tolerance."""
+        return self.margin > self.tolerance
+
+    @property
+    def failed(self):
+        """The condition is refuted: the computed margin is below minus the tolerance."""
+        return self.margin <= -self.tolerance
+
+
+def negative_definite(name, X, scale=None):
+    """Check ``X ≺ 0`` strictly, with a margin relative to ``||X||₂``.
+
+    Parameters
+    ----------
+    name : str
+    X : ndarray, shape (m, m)
+        Symmetric or Hermitian (symmetrised here).
+    scale : float, optional
+        ``Σ_t Π ||factor||_F`` over the products ``X`` was assembled from
+        (:func:`rounding_bound`); default ``||X||_F`` (a stored matrix, no assembly).
+
+    Returns
+    -------
+    Check
+        Passed when ``-λ_max(X) / ||X||₂ > max(VERIFY_TOLERANCE, rounding_bound(m, scale) /
+        ||X||₂)``.  A zero matrix is not negative definite (margin 0).
+    """
+    X = np.asarray(X)
+    if X.size == 0:
+        return Check(name, math.inf, VERIFY_TOLERANCE)
+    if not np.all(np.isfinite(X)):
+        return Check(name, -math.inf, VERIFY_TOLERANCE)
+    X = (X + X.conj().T) / 2
+    eig = np.linalg.eigvalsh(X)
+    norm = float(max(abs(eig[0]), abs(eig[-1])))
+    if norm == 0.0:
+        return Check(name, 0.0, VERIFY_TOLERANCE)
+    terms = max(float(np.linalg.norm(X)) if scale is None else float(scale), norm)
+    tolerance = max(VERIFY_TOLERANCE, rounding_bound(X.shape[0], terms) / norm)
+    return Check(name, float(-eig[-1] / norm), float(tolerance))
+
+
+def negative_definite_stack(names, Xs, scales):
+    """:func:`negative_definite` of every matrix of the stack ``Xs`` (shape ``(k, m, m)``),
+    with one eigenvalue call for all of them; ``names[i]`` and ``scales[i]`` as there."""
+    Xs = np.asarray(Xs)
+    if not np.all(np.isfinite(Xs)):
+        return [negative_definite(name, X, s) for name, X, s in zip(names, Xs, scales)]
+    eig = np.linalg.eigvalsh((Xs + np.swapaxes(Xs, 1, 2).conj()) / 2)
+    norms = np.maximum(np.abs(eig[:, 0]), np.abs(eig[:, -1]))
+    out = []
+    for name, top, norm, s in zip(names, eig[:, -1], norms, scales):
+        if norm == 0.0:
+            out.append(Check(name, 0.0, VERIFY_TOLERANCE))
+            continue
+        tolerance = max(VERIFY_TOLERANCE, rounding_bound(Xs.shape[1], max(s, norm)) / norm)
+        out.append(Check(name, float(-top / norm), float(tolerance)))
+    return out
+
+
+def positive_definite(name, X, scale=None):
+    """Check ``X ≻ 0`` strictly: :func:`negative_definite` of ``-X`` (margin
+    ``λ_min(X) / ||X||₂``, i.e. the inverse condition number of a positive definite X)."""
+    return negative_definite(name, -np.asarray(X), scale)
+
+
+def semidefinite_part(name, W):
+    """Decide the non-strict ``W ⪰ 0``: ``(W', None)`` with ``W' ⪰ 0`` proved, or
+    ``(None, check)`` with the failed :class:`Check`.
+
+    A computed ``λ̃_min >= b`` (``b = rounding_bound(m, ||W||_F)``) proves ``W ⪰ 0``: then
+    ``W' = W``.  For ``-b <= λ̃_min < b`` the eigenvalues cannot decide, and ``W' = W + s I``
+    with ``s = 2b - λ̃_min`` (at most ``3b``) is positive semidefinite for certain
+    (``λ_min(W') >= λ̃_min - b + s - b``, the last ``b`` for the rounding of the sum); the
+    caller checks its strict conditions with ``W'`` instead of ``W``, so the shift must be
+    absorbed by their margins.  ``λ̃_min < -b`` refutes ``W ⪰ 0``.
+    """
+    W = np.atleast_2d(np.asarray(W, dtype=float))
+    if not np.all(np.isfinite(W)):
+        return None, Check(name + " positive semidefinite", -math.inf, VERIFY_TOLERANCE)
+    W = (W + W.T) / 2
+    norm = float(np.linalg.norm(W))
+    if norm == 0.0:
+        return W, None
+    b = rounding_bound(W.shape[0], norm)
+    lam = float(np.linalg.eigvalsh(W)[0])
+    if lam >= b:
+        return W, None
+    if lam < -b:
+        return None, Check(name + " positive semidefinite", lam / norm, b / norm)
+    return W + (2 * b - lam) * np.eye(W.shape[0]), None
+
+
+@dataclass
+class Verification:
+    """The verdict of a re-verification.
+
+    Attributes
+    ----------
+    outcome : CertificateStatus
+        ``CERTIFIED`` when every check passed, ``NOT_CERTIFIED`` when one is refuted (or the
+        data are malformed), ``MARGIN_BELOW_TOLERANCE`` otherwise.
+    margin : float or None
+        The smallest relative margin over the checks.
+    detail : str
+        The first refuted check, or the first undecided one, with its margin and tolerance.
+    checks : list of Check
+    values : dict
+        The values checked (with the exact structural zeros and the semidefinite shifts of
+        :func:`semidefinite_part` applied).
+    """
+
+    outcome: CertificateStatus
+    margin: float | None
+    detail: str = ""
+    checks: list = field(default_factory=list)
+    values: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def ok(self):
+        return self.outcome is CertificateStatus.CERTIFIED
+
+    @property
+    def message(self):
+        return self.outcome.message(self.detail)
+
+
+def verdict(checks, values=None, refuted=()):
+    """The :class:`Verification` of a list of :class:`Check` (``refuted``: checks that failed
+    outright, e.g. of :func:`semidefinite_part`, which come first)."""
+    checks = list(refuted) + list(checks)
+    values = {} if values is None else values
+    if not checks:
+        return Verification(CertificateStatus.NOT_CERTIFIED, None, "no condition to check",
+                            checks, values)
+    margin = min(c.margin for c in checks)
+    margin = float(margin) if math.isfinite(margin) else None
+    for c in checks:
+        if c.failed:
+            return Verification(CertificateStatus.NOT_CERTIFIED, margin,
+                                f"{c.name} fails (relative margin {c.margin:.3g})", checks,
+                                values)
+    for c in checks:
+        if not c.passed:
+            return Verification(CertificateStatus.MARGIN_BELOW_TOLERANCE, margin,
+                                f"{c.name}: relative margin {c.margin:.3g} <= tolerance "
+                                f"{c.tolerance:.3g}", checks, values)
+    return Verification(CertificateStatus.CERTIFIED, margin, "", checks, values)
+
+
+class _Malformed(Exception):
+    """Raised inside the verifiers for certificate data of the wrong shape or not finite;
+    :func:`verify_values` turns it into a ``NOT_CERTIFIED`` verdict (never seen by a user)."""
+
+
+def _malformed(why, values=None):
+    return Verification(CertificateStatus.NOT_CERTIFIED, None, f"malformed certificate ({why})",
+                        [], {} if values is None else values)
 
 
 # ---------------------------------------------------------------------- sparse affine builder
@@ -230,7 +524,7 @@ def _structure(system):
 
 def _validate(system, tau_M, tau_m, method, alpha):
     if method not in METHODS:
-        raise ValueError(f"unknown method {method!r} (valid: {', '.join(METHODS)})")
+        raise InputError(f"unknown method {method!r} (valid: {', '.join(METHODS)})")
     if not (np.isfinite(tau_M) and tau_M > 0):
         raise InputError(f"tau_M must be finite and > 0, got {tau_M!r}")
     if not (np.isfinite(tau_m) and 0 <= tau_m < tau_M):
@@ -238,7 +532,7 @@ def _validate(system, tau_M, tau_m, method, alpha):
     if not (np.isfinite(alpha) and alpha >= 0):
         raise InputError(f"the decay rate must be finite and >= 0, got {alpha!r}")
     if method == "clock" and system.L != 1:
-        raise ValueError(f"method 'clock' needs a single clock (synchronous sampling); the "
+        raise InputError(f"method 'clock' needs a single clock (synchronous sampling); the "
                          f"system has {system.L} clocks")
 
 
@@ -436,7 +730,7 @@ def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
                             - par["u_pen"] * upens[li])
             cons.append(cp.reshape(expr, (m, m), order="C") << -strict)
     else:
-        raise ValueError(f"method 'looped' is implemented for at most {VERTEX_LIMIT} clocks "
+        raise InputError(f"method 'looped' is implemented for at most {VERTEX_LIMIT} clocks "
                          f"(the system has {L}); use 'wirtinger' for more")
     # positivity: [[P, N], [N^T, S/τ]] ≻ 0 (so V >= ||ξ||²_P - ... >= 0 for d in [0, τ])
     size = n + system.p
@@ -464,8 +758,16 @@ def _looped_constraints(system, vars_, extra, x, Phi0, par, m, nvar, strict):
         cons.append(_psd_block(vars_.blocks["U"][li], comps, x, nvar))  # U_l ⪰ 0
     cons.append(cp.reshape(Tpos @ x + par["inv_tau"] * (spos.matrix(nvar) @ x)
                            + par["u_pos"] * (upos.matrix(nvar) @ x), (size, size),
-                           order="C") >> 1e-6 * np.eye(size))
+                           order="C") >> _POS_STRICT * np.eye(size))
     return cons
+
+
+def _jump_first_node(tau_M, tau_m, segments):
+    """The first grid node of the clock method's jump condition: the node at or below ``τ_m``
+    (node 0 when ``τ_m < τ_M / K``).  The quotient is rounded down (the factor ``1 - 1e-12``
+    moves a ``τ_m`` within rounding of a node to the node below it): a lower first node only
+    asks for more."""
+    return max(0, int(np.floor(tau_m / (tau_M / segments) * (1 - 1e-12))))
 
 
 def _clock_problem(system, par, segments):
@@ -480,11 +782,8 @@ def _clock_problem(system, par, segments):
     # nodes d_j = j τ / K: P_j at d_j; slope (P_{j+1} - P_j) K / τ -> multiply the flow LMI by
     # τ/K (positive) to keep it affine in the parameters: -(P_{j+1} - P_j) + (τ/K)(He(P M)+2αP)
     h = par["tau"]  # stands for τ/K (set in _set)
-    cons = []
-    lower = np.zeros((m, m))
-    lower[:n, :n] = np.eye(n)
-    for Pj in Ps:
-        cons.append(Pj >> lower)  # V >= ||ξ||²
+    # P_j ≻ 0, normalised to P_j ⪰ I (every condition is homogeneous in 𝒫): V >= ||ζ||²
+    cons = [Pj >> np.eye(m) for Pj in Ps]
     strict = _STRICT * np.eye(m)
     for j in range(segments):
         for Pk in (Ps[j], Ps[j + 1]):
@@ -492,11 +791,15 @@ def _clock_problem(system, par, segments):
             # (compiled once, re-solved with new parameter values)
             X = -(Ps[j + 1] - Ps[j]) + h * (Pk @ M + M.T @ Pk) + par["h_two_alpha"] * Pk
             cons.append((X + X.T) / 2 << -h * strict)
-    jump_nodes = cp.Parameter(segments + 1, nonneg=True)  # 1 where the node is in [τ_m, τ_M]
+    jump_nodes = cp.Parameter(segments + 1, nonneg=True)  # 1 from the node at or below τ_m
     for j in range(1, segments + 1):
-        # J P(d_j) J ⪯ P(0) required for d_j >= τ_m (the nodes below τ_m are exempt); the
-        # node τ_m itself is handled by choosing the grid so that τ_m is a node (see _set)
-        cons.append(jump_nodes[j] * (J @ Ps[j] @ J - Ps[0]) << 0)
+        # J P(d_j) J ⪯ P(0) for d_j >= τ_m (nodes below τ_m exempt), strict with the solver's
+        # margin so that the verification can prove it (it is checked as J P J - P(0) ≺ 0)
+        X = J @ Ps[j] @ J - Ps[0]
+        cons.append(jump_nodes[j] * ((X + X.T) / 2 + strict) << 0)
+    # node 0 (τ_m < τ_M / K: intervals shorter than the first segment): J P(0) J ⪯ P(0) holds
+    # exactly when the ξz block of P(0) is zero (J P J - P = [[0, -P_ξz], [-P_zξ, -P_zz]])
+    cons.append(jump_nodes[0] * Ps[0][:n, n:] == 0)
     return {"problem": cp.Problem(cp.Minimize(0), cons), "Ps": Ps, "par": par, "m": m,
             "jump": jump_nodes, "segments": segments, "method": "clock", "with_input": False}
 
@@ -509,10 +812,9 @@ def _set(built, tau_M, tau_m, alpha):
         par["two_alpha"].value = 2 * alpha
         par["h_two_alpha"].value = tau_M / K * 2 * alpha
         # J P(h) J ⪯ P(0) for h in [τ_m, τ_M]: P is affine on each segment, so it suffices at
-        # the nodes from the one at or below τ_m up to τ_M
-        first = max(1, int(np.floor(tau_m / (tau_M / K) * (1 + 1e-12))))
+        # the nodes from the one at or below τ_m up to τ_M (node 0 included when τ_m < τ_M/K)
         mask = np.zeros(K + 1)
-        mask[first:] = 1.0
+        mask[_jump_first_node(tau_M, tau_m, K):] = 1.0
         built["jump"].value = mask
         return
     par["tau"].value = tau_M
@@ -549,14 +851,6 @@ def _He(X):
     return X + X.T
 
 
-def _margin_neg(X):
-    """Relative margin of X ≺ 0: -λ_max/||X|| (positive when negative definite)."""
-    X = (X + X.T) / 2
-    eig = np.linalg.eigvalsh(X)
-    scale = max(abs(eig[0]), abs(eig[-1]), 1e-300)
-    return -eig[-1] / scale
-
-
 def lkf_matrix(system, P, W, tau_M, alpha, method="wirtinger", inputs=0):
     """The matrix of the jensen or wirtinger LMI of the module docstring, in numpy.
 
@@ -588,113 +882,257 @@ def lkf_matrix(system, P, W, tau_M, alpha, method="wirtinger", inputs=0):
     return Phi
 
 
-def _verify(system, built, tau_M, tau_m, alpha):
-    """Assemble every LMI from the definitions in numpy and return (ok, margin, values)."""
-    method = built["method"]
+def lkf_scale(system, P, W, tau_M, alpha, method="wirtinger", inputs=0):
+    """``Σ_t Π ||factor||_F`` over the products :func:`lkf_matrix` assembles (the ``scale`` of
+    :func:`rounding_bound`): ``2||P|| ||M_ξ|| + 2α||P|| + Σ_l (c ||M_z||² + g e^{-2ατ_M})
+    ||W_l||``."""
+    q = int(inputs)
+    Mx = np.hstack([system.A, system.G, system.D[:, :q]])
+    Mz = np.hstack([system.E, system.F, np.zeros((system.p, q))])
+    gamma = 1.0 / tau_M if method == "jensen" else math.pi**2 / 4
+    cost = tau_M if method == "jensen" else tau_M**2
+    normP = float(np.linalg.norm(P))
+    normW = sum(float(np.linalg.norm(np.atleast_2d(Wl))) for Wl in W)
+    return (2 * normP * float(np.linalg.norm(Mx)) + 2 * alpha * normP
+            + (cost * float(np.linalg.norm(Mz)) ** 2 + gamma * math.exp(-2 * alpha * tau_M))
+            * normW)
+
+
+def _solution(system, built):
+    """The solver's values as numpy arrays (the names of :func:`verify_values`), or None when
+    one is missing."""
     n, p = system.n, system.p
-    if method == "clock":
-        Ps = [np.asarray(P.value) for P in built["Ps"]]
-        if any(P is None or not np.all(np.isfinite(P)) for P in Ps):
-            return False, None, {}
-        K = built["segments"]
-        h = tau_M / K
-        M = system.flow
-        J = system.reset(0)
-        margins = []
-        flow_margins, jump_margins = [], []
-        for j in range(K):
-            S = (Ps[j + 1] - Ps[j]) / h
-            for P in (Ps[j], Ps[j + 1]):
-                flow_margins.append(_margin_neg(-S + P @ M + M.T @ P + 2 * alpha * P))
-        first = max(1, int(np.floor(tau_m / h * (1 + 1e-12))))  # the node at or below τ_m
-        for j in range(first, K + 1):
-            X = J @ Ps[j] @ J - Ps[0]
-            eig = np.linalg.eigvalsh((X + X.T) / 2)
-            scale = max(np.abs(Ps[0]).max(), 1e-300)
-            jump_margins.append(-eig[-1] / scale)
-        # V >= c ||xi||^2: P_j - diag(c I, 0) ⪰ 0 at every node (affine in between), c = 1e-3
-        # (the solver imposed c = 1)
-        lower = np.zeros((n + p, n + p))
-        lower[:n, :n] = 1e-3 * np.eye(n)
-        pos_ok = all(np.linalg.eigvalsh((P + P.T) / 2 - lower)[0]
-                     >= -VERIFY_TOLERANCE * np.abs(P).max() for P in Ps)
-        margin = min(flow_margins)
-        ok = pos_ok and margin > VERIFY_TOLERANCE and (
-            not jump_margins or min(jump_margins) >= -VERIFY_TOLERANCE)
-        return bool(ok), float(margin), {"P_nodes": Ps}
+    if built["method"] == "clock":
+        Ps = [P.value for P in built["Ps"]]
+        if any(P is None for P in Ps):
+            return None
+        return {"P_nodes": [np.array(P, dtype=float) for P in Ps]}
     x = built["x"].value
-    if x is None or not np.all(np.isfinite(x)):
-        return False, None, {}
+    if x is None:
+        return None
     vars_ = built["vars"]
-    P = sum(vars_.value(x, "P", (n, n), i) for i in range(len(vars_.blocks["P"])))
-    W = [vars_.value(x, "W", (p, p), li) for li in range(system.L)]
-    with_input = built["with_input"]
-    q = system.D.shape[1] if with_input else 0
+    values = {"P": sum(vars_.value(x, "P", (n, n), i) for i in range(len(vars_.blocks["P"]))),
+              "W": [vars_.value(x, "W", (p, p), li) for li in range(system.L)]}
+    if built["method"] == "looped":
+        for name, shape in (("N", (n, p)), ("S", (p, p)), ("U", (p, p))):
+            values[name] = [vars_.value(x, name, shape, li) for li in range(system.L)]
+    if built["with_input"]:
+        values["mu"] = vars_.value(x, "mu", ())
+    return values
+
+
+def verify_values(system, method, values, tau_M, tau_m=0.0, alpha=0.0):
+    """Re-verify a certificate of :func:`certify` from its numbers alone.
+
+    Every condition of the module docstring is assembled again in numpy from ``values`` (not
+    from the solver's data) and checked strictly, with the margin of :func:`negative_definite`
+    (tolerance ``max(VERIFY_TOLERANCE, rounding_bound / ||X||)``):
+
+    * jensen, wirtinger: ``P ≻ 0``; every ``W_l ⪰ 0`` (:func:`semidefinite_part`: proved, or
+      shifted by at most three rounding bounds); the LMI ``Φ ≺ 0`` (with ``-μ J_w^T J_w`` when
+      ``values`` holds ``mu``);
+    * looped: the same ``P ≻ 0``, ``W_l ⪰ 0``, ``U_l ⪰ 0``, the ``2^L`` vertex LMIs ``≺ 0`` and
+      the positivity ``[[P, N], [N^T, S/τ_M + e^{-2ατ_M} U/τ_M²]] ≻ 0``;
+    * clock: ``P(d_j) ≻ 0`` at every node (then ``V >= c ||ζ||²`` with ``c = min_j
+      λ_min(P(d_j)) > 0``: ``λ_min`` is concave and 𝒫 affine between nodes); the flow LMI at
+      both ends of every segment ``≺ 0``; the jump ``J P(d_j) J - P(0) ≺ 0`` (strict, so that
+      the non-strict ``⪯`` of the theorem is proved) at every node ``j >= 1`` from the node at
+      or below ``τ_m`` on; and, when that node is node 0 (``τ_m < τ_M / K``),
+      ``J P(0) J ⪯ P(0)``, which holds exactly once the ``ξz`` block of ``P(0)`` is zero: the
+      verifier sets it to zero (the solver imposed it) and checks every other condition with
+      that ``P(0)``.
+
+    Parameters
+    ----------
+    system : SampledDataSystem
+    method : str
+        One of :data:`METHODS`.
+    values : dict
+        ``P``, ``W`` (one ``p x p`` matrix per clock, zero outside its components), for looped
+        also ``N``, ``S``, ``U`` per clock, optionally ``mu``; for clock ``P_nodes`` (the
+        ``K + 1`` node matrices, ``K`` the segments).
+    tau_M, tau_m, alpha : float
+
+    Returns
+    -------
+    Verification
+    """
+    try:
+        if method == "clock":
+            return _verify_clock(system, values, tau_M, tau_m, alpha)
+        if method not in METHODS:
+            return _malformed(f"unknown method {method!r}")
+        return _verify_lkf(system, method, values, tau_M, alpha)
+    except _Malformed as exc:
+        return _malformed(str(exc), values)
+    except (KeyError, TypeError, IndexError) as exc:  # a missing value, or not an array
+        return _malformed(f"{type(exc).__name__}: {exc}", values)
+
+
+def verify_certificate(system, cert):
+    """:func:`verify_values` of a :class:`Certificate` (its method, values, τ_M, τ_m, α)."""
+    return verify_values(system, cert.method, cert.values, cert.tau_M, cert.tau_m, cert.alpha)
+
+
+def _finite_matrix(value, shape, name):
+    M = np.asarray(value, dtype=float)
+    if M.shape != shape:
+        raise _Malformed(f"{name} has shape {M.shape}, expected {shape}")
+    if not np.all(np.isfinite(M)):
+        raise _Malformed(f"{name} is not finite")
+    return M
+
+
+def _clock_psd(system, W, name):
+    """:func:`semidefinite_part` of each clock's block of ``W`` (re-embedded, zero elsewhere)."""
+    out, refuted = [], []
+    for li, (comps, Wl) in enumerate(zip(system.clocks, W)):
+        Wl = _finite_matrix(Wl, (system.p, system.p), f"{name}_{li + 1}")
+        block, check = semidefinite_part(f"{name}_{li + 1}", Wl[np.ix_(comps, comps)])
+        full = np.zeros((system.p, system.p))
+        if check is not None:
+            refuted.append(check)
+        else:
+            full[np.ix_(comps, comps)] = block
+        out.append(full)
+    return out, refuted
+
+
+def _verify_lkf(system, method, values, tau_M, alpha):
+    n, p, L = system.n, system.p, system.L
+    P = _finite_matrix(values["P"], (n, n), "P")
+    P = (P + P.T) / 2
+    if len(values["W"]) != L:
+        raise _Malformed(f"{len(values['W'])} weights W for {L} clocks")
+    W, refuted = _clock_psd(system, values["W"], "W")
+    used = {"P": P, "W": W}
+    q, mu = 0, None
+    if "mu" in values and values["mu"] is not None:
+        mu = float(values["mu"])
+        if not math.isfinite(mu):
+            raise _Malformed("mu is not finite")
+        q = system.D.shape[1]
+        used["mu"] = mu
+    checks = [positive_definite("P positive definite", P)]
+    base = "wirtinger" if method == "looped" else method
+    Phi0 = lkf_matrix(system, P, W, tau_M, alpha, base, inputs=q)
+    scale0 = lkf_scale(system, P, W, tau_M, alpha, base, q)
     m = n + p + q
-    Mx = np.hstack([system.A, system.G, system.D if with_input else np.zeros((n, 0))])
+    if mu is not None:
+        Jw = np.eye(m)[n + p:]
+        Phi0 = Phi0 - mu * Jw.T @ Jw
+        scale0 += abs(mu) * math.sqrt(q)
+    if method != "looped":
+        checks.append(negative_definite(f"{method} LMI", Phi0, scale0))
+        return verdict(checks, used, refuted)
+    N = [_finite_matrix(v, (n, p), f"N_{li + 1}") for li, v in enumerate(values["N"])]
+    S = [_finite_matrix(v, (p, p), f"S_{li + 1}") for li, v in enumerate(values["S"])]
+    if not len(N) == len(S) == len(values["U"]) == L:
+        raise _Malformed("N, S and U need one matrix per clock")
+    S = [(v + v.T) / 2 for v in S]
+    U, refuted_u = _clock_psd(system, values["U"], "U")
+    refuted += refuted_u
+    used.update(N=N, S=S, U=U)
+    Mx = np.hstack([system.A, system.G, np.zeros((n, q))])
     Mz = np.hstack([system.E, system.F, np.zeros((p, q))])
     Jx = np.eye(m)[:n]
     Jz = np.eye(m)[n:n + p]
-    for Wl in W:
-        if np.linalg.eigvalsh((Wl + Wl.T) / 2)[0] < -VERIFY_TOLERANCE * max(np.abs(Wl).max(),
-                                                                             1e-300):
-            return False, None, {}
-    Phi0 = lkf_matrix(system, P, W, tau_M, alpha, "wirtinger" if method == "looped" else method,
-                      inputs=q)
-    values = {"P": P, "W": W}
-    mu = None
-    if with_input:
-        mu = vars_.value(x, "mu", ())
-        Jw = np.eye(m)[n + p:]
-        Phi0 -= mu * Jw.T @ Jw
-        values["mu"] = mu
-    margins = [_margin_neg(-P)]
-    pmin = np.linalg.eigvalsh((P + P.T) / 2)[0]
-    if pmin <= VERIFY_TOLERANCE * np.abs(P).max():
-        return False, None, values
-    if method != "looped":
-        margins.append(_margin_neg(Phi0))
-    else:
-        N = [vars_.value(x, "N", (n, p), li) for li in range(system.L)]
-        S = [vars_.value(x, "S", (p, p), li) for li in range(system.L)]
-        U = [vars_.value(x, "U", (p, p), li) for li in range(system.L)]
-        values.update(N=N, S=S, U=U)
-        for Ul in U:
-            if np.linalg.eigvalsh((Ul + Ul.T) / 2)[0] < -VERIFY_TOLERANCE * max(
-                    np.abs(Ul).max(), 1e-300):
-                return False, None, values
-        e = math.exp(-2 * alpha * tau_M)
-        # V̇ + 2αV <= ζ^T (const + Σ_l d_l Φ_l) ζ, from the definitions in the module docstring
-        const = sum(-_He(Jx.T @ N[li] @ Jz) - Jz.T @ S[li] @ Jz - (e / tau_M) * Jz.T @ U[li] @ Jz
-                    for li in range(system.L))
-        phis = [_He(Mx.T @ N[li] @ Jz) + _He(Jx.T @ N[li] @ Mz) + _He(Jz.T @ S[li] @ Mz)
-                + 2 * alpha * (_He(Jx.T @ N[li] @ Jz) + Jz.T @ S[li] @ Jz)
-                + Mz.T @ U[li] @ Mz - (e / tau_M**2) * Jz.T @ U[li] @ Jz
-                for li in range(system.L)]
-        for vertex in itertools.product((0.0, tau_M), repeat=system.L):
-            X = Phi0 + const + sum(d * ph for d, ph in zip(vertex, phis))
-            margins.append(_margin_neg(X))
-        pos = np.zeros((n + p, n + p))
-        pos[:n, :n] = P
-        for li in range(system.L):
-            pos[:n, n:] += N[li]
-            pos[n:, :n] += N[li].T
-            pos[n:, n:] += S[li] / tau_M + e * U[li] / tau_M**2
-        margins.append(_margin_neg(-pos))
-    margin = min(margins)
-    return bool(margin > VERIFY_TOLERANCE), float(margin), values
+    e = math.exp(-2 * alpha * tau_M)
+    # V̇ + 2αV <= ζ^T (const + Σ_l d_l Φ_l) ζ, from the definitions in the module docstring
+    const = sum(-_He(Jx.T @ N[li] @ Jz) - Jz.T @ S[li] @ Jz - (e / tau_M) * Jz.T @ U[li] @ Jz
+                for li in range(L))
+    phis = [_He(Mx.T @ N[li] @ Jz) + _He(Jx.T @ N[li] @ Mz) + _He(Jz.T @ S[li] @ Mz)
+            + 2 * alpha * (_He(Jx.T @ N[li] @ Jz) + Jz.T @ S[li] @ Jz)
+            + Mz.T @ U[li] @ Mz - (e / tau_M**2) * Jz.T @ U[li] @ Jz
+            for li in range(L)]
+    fro = np.linalg.norm
+    nMx, nMz = float(fro(Mx)), float(fro(Mz))
+    scale_const = sum(2 * fro(N[li]) + fro(S[li]) + (e / tau_M) * fro(U[li]) for li in range(L))
+    scale_phi = [2 * fro(N[li]) * (nMx + nMz) + 2 * fro(S[li]) * nMz
+                 + 2 * alpha * (2 * fro(N[li]) + fro(S[li]))
+                 + (nMz**2 + e / tau_M**2) * fro(U[li]) for li in range(L)]
+    for vertex in itertools.product((0.0, tau_M), repeat=L):
+        X = Phi0 + const + sum(d * ph for d, ph in zip(vertex, phis))
+        scale = scale0 + scale_const + sum(d * s for d, s in zip(vertex, scale_phi))
+        label = ", ".join("tau_M" if d else "0" for d in vertex)
+        checks.append(negative_definite(f"looped LMI at d = ({label})", X, scale))
+    pos = np.zeros((n + p, n + p))
+    pos[:n, :n] = P
+    for li in range(L):
+        pos[:n, n:] += N[li]
+        pos[n:, :n] += N[li].T
+        pos[n:, n:] += S[li] / tau_M + e * U[li] / tau_M**2
+    checks.append(positive_definite("looped positivity", pos, fro(P) + sum(
+        2 * fro(N[li]) + fro(S[li]) / tau_M + e * fro(U[li]) / tau_M**2 for li in range(L))))
+    return verdict(checks, used, refuted)
+
+
+def _verify_clock(system, values, tau_M, tau_m, alpha):
+    if system.L != 1:
+        raise _Malformed(f"the clock certificate is for one clock, the system has {system.L}")
+    n, p = system.n, system.p
+    m = n + p
+    Ps = [_finite_matrix(P, (m, m), f"P(d_{j})") for j, P in enumerate(values["P_nodes"])]
+    K = len(Ps) - 1
+    if K < 1:
+        raise _Malformed("the clock certificate needs at least two nodes")
+    Ps = [(P + P.T) / 2 for P in Ps]
+    first = _jump_first_node(tau_M, tau_m, K)
+    if first == 0:  # the structural zero that makes J P(0) J ⪯ P(0) exact
+        Ps[0] = Ps[0].copy()
+        Ps[0][:n, n:] = 0.0
+        Ps[0][n:, :n] = 0.0
+    h = tau_M / K
+    M = system.flow
+    J = system.reset(0)
+    fro = np.linalg.norm
+    nM = float(fro(M))
+    norms = [float(fro(P)) for P in Ps]
+    checks = [positive_definite(f"P(d_{j}) positive definite", P) for j, P in enumerate(Ps)]
+    for j in range(K):
+        slope = (Ps[j + 1] - Ps[j]) / h
+        for k in (j, j + 1):
+            X = -slope + Ps[k] @ M + M.T @ Ps[k] + 2 * alpha * Ps[k]
+            scale = (norms[j] + norms[j + 1]) / h + 2 * norms[k] * (nM + alpha)
+            checks.append(negative_definite(f"flow LMI on segment {j + 1} at node {k}", X,
+                                            scale))
+    for j in range(max(first, 1), K + 1):
+        checks.append(negative_definite(f"jump at node {j}", J @ Ps[j] @ J - Ps[0],
+                                        norms[j] + norms[0]))
+    return verdict(checks, {"P_nodes": Ps})
+
+
+def _verify(system, built, tau_M, tau_m, alpha):
+    """:func:`verify_values` of the solver's solution in ``built``."""
+    values = _solution(system, built)
+    if values is None:
+        return _malformed("the solver returned no values")
+    return verify_values(system, built["method"], values, tau_M, tau_m, alpha)
 
 
 # ------------------------------------------------------------------------------ public API
-_CACHE = {}
+#: Built problems by the content of the system (:meth:`SampledDataSystem.signature`) and the
+#: options; the least recently used is dropped beyond :data:`_CACHE_SIZE`.  Each problem is
+#: compiled once (DPP) and re-solved with new τ_M and α.  Measured (a loaded 2-core machine):
+#: the clock bisection of the standard benchmark (32 segments) 3.6 s with the cache, 28 s
+#: without; the default example's largest τ_M at (13, 1.2, 1) 1.4 s against 3.8 s; the
+#: wirtinger bisection of the benchmark 1.4 s either way (its compile is cheap).  Hashing the
+#: matrices costs microseconds per call.
+_CACHE = OrderedDict()
+#: Problems kept (a network's distinct blocks, times the methods and options in use).
+_CACHE_SIZE = 16
 
 
 def _built(system, method, with_input, segments):
-    key = (id(system), method, with_input, segments)
-    if key not in _CACHE:
-        _CACHE.clear() if len(_CACHE) > 16 else None
-        _CACHE[key] = (system, _problem(system, method, with_input, segments))
-    return _CACHE[key][1]
+    key = (system.signature(), method, bool(with_input), int(segments) if method == "clock"
+           else None)
+    if key in _CACHE:
+        _CACHE.move_to_end(key)
+    else:
+        _CACHE[key] = _problem(system, method, with_input, segments)
+        while len(_CACHE) > _CACHE_SIZE:
+            _CACHE.popitem(last=False)
+    return _CACHE[key]
 
 
 def certify(system, tau_M, tau_m=0.0, method="wirtinger", alpha=0.0, segments=32,
@@ -724,7 +1162,7 @@ def certify(system, tau_M, tau_m=0.0, method="wirtinger", alpha=0.0, segments=32
     """
     _validate(system, tau_M, tau_m, method, alpha)
     if with_input and method in ("looped", "clock"):
-        raise ValueError("the input certificate is implemented for the jensen and wirtinger "
+        raise InputError("the input certificate is implemented for the jensen and wirtinger "
                          "methods")
     built = _built(system, method, with_input, segments)
     _set(built, tau_M, tau_m, alpha)
@@ -733,21 +1171,30 @@ def certify(system, tau_M, tau_m=0.0, method="wirtinger", alpha=0.0, segments=32
         status, seconds = _solve({"problem": built["minimise"], "m": built["m"]})
         mu_star = built["x"].value[built["mu_index"]] if built["x"].value is not None else None
         if status != "optimal" or mu_star is None or not np.isfinite(mu_star):
-            return Certificate(False, method, tau_M, tau_m, alpha, None,
-                               f"not certified: solver status {status!r}", seconds)
+            outcome, message = _solver_outcome(status)
+            return Certificate(False, method, tau_M, tau_m, alpha, None, message, seconds,
+                               outcome=outcome)
+        # stage 2 asks for μ <= 1.2 μ*: a 20 % allowance leaves the interior-point solution a
+        # margin to verify (at μ = μ* the LMI is singular); 1e-12 keeps the bound positive
         built["par"]["mu_bound"].value = max(1.2 * float(mu_star), 1e-12)
     status, more = _solve(built)
     seconds += more
     if status != "optimal":
-        return Certificate(False, method, tau_M, tau_m, alpha, None,
-                           f"not certified: solver status {status!r}", seconds)
-    ok, margin, values = _verify(system, built, tau_M, tau_m, alpha)
-    if not ok:
-        return Certificate(False, method, tau_M, tau_m, alpha, margin,
-                           "not certified: the solution failed the independent verification",
-                           seconds, values)
-    return Certificate(True, method, tau_M, tau_m, alpha, margin, "certified", seconds, values,
-                       values.get("mu"))
+        outcome, message = _solver_outcome(status)
+        return Certificate(False, method, tau_M, tau_m, alpha, None, message, seconds,
+                           outcome=outcome)
+    check = _verify(system, built, tau_M, tau_m, alpha)
+    if not check.ok:
+        detail = "the solution failed the independent verification" + (
+            f" ({check.detail})" if check.detail else "")
+        if check.outcome is CertificateStatus.MARGIN_BELOW_TOLERANCE:
+            detail = check.detail
+        return Certificate(False, method, tau_M, tau_m, alpha, check.margin,
+                           check.outcome.message(detail), seconds, check.values,
+                           outcome=check.outcome)
+    return Certificate(True, method, tau_M, tau_m, alpha, check.margin,
+                       CertificateStatus.CERTIFIED.message(), seconds, check.values,
+                       check.values.get("mu"), outcome=CertificateStatus.CERTIFIED)
 
 
 def _report(progress, status):

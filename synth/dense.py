@@ -61,16 +61,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .certify import negative_definite, positive_definite
 from .splitloop import (
     MODE_MARGIN,
-    VERIFY_TOLERANCE,
     BlockCertificate,
     _bisect,
+    _finish,
     _gains_check,
     _link_lmi,
     _link_lmi_expr,
+    checks_outcome,
     first_unstable_period,
     link_matrices,
+    link_scale,
     mode_matrices,
 )
 
@@ -153,17 +156,31 @@ def link_lmi(theta, lam, tau_M, alpha, cert, k, exogenous):
     return X[:3, :3] if exogenous else X
 
 
-def _relative_margin(M):
-    eig = np.linalg.eigvalsh((M + M.T) / 2)
-    return -eig[-1] / max(abs(eig[0]), abs(eig[-1]), 1e-300)
+def _network_scale(block, theta, lam, cbar, alpha, cert):
+    """``Σ_t Π ||factor||_F`` of the products :func:`network_lmi` assembles (the ``scale`` of
+    :func:`synth.certify.rounding_bound`)."""
+    Ahat, Bhat, Chat, W, senders = network_matrices(block, theta, lam, cbar)
+    fro = np.linalg.norm
+    normP = float(fro(cert.P))
+    rows = [float(fro(Chat[s])) if s >= 0 else 0.0 for s in senders]
+    return (2 * normP * (float(fro(Ahat)) + alpha) + 2 * normP * float(fro(Bhat)) * float(fro(W))
+            + sum(abs(g) * r**2 + 2 * abs(b) * r for g, b, r in zip(cert.g, cert.b, rows))
+            + float(fro(cert.rho)))
 
 
 def verify_dense(block, theta, lam, cbar, cert):
     """Re-check conditions 1–3 of a dense block certificate from its numbers alone.
 
+    Every strict condition is checked with the margin of :func:`synth.certify.negative_definite`
+    (relative to the matrix's norm, tolerance ``max(VERIFY_TOLERANCE, rounding bound)``):
+    condition 3 (``P ≻ 0``, every ``P_l ≻ 0``), condition 1 (the network LMI ``≺ 0``),
+    condition 2 (every link LMI ``≺ 0``); the scalars ``ρ_l > 0`` and ``W_l >= 0`` are decided
+    exactly.
+
     Returns ``(ok, checks)`` as :func:`synth.spectral.verify_block`: ``network`` (margin of
     condition 1), ``links`` (how many link LMIs were checked), ``link`` (their smallest
-    margin), ``margin`` and ``failed``.
+    margin), ``margin``, ``failed`` and, when not verified, ``outcome``
+    (:class:`synth.certify.CertificateStatus`).
     """
     checks = {"failed": None, "form": "dense"}
     d = cert.network
@@ -179,28 +196,34 @@ def verify_dense(block, theta, lam, cbar, cert):
     if np.any(d.rho <= 0) or np.any(d.link_W < 0):
         checks["failed"] = "condition 2 (a link weight rho_l <= 0 or W_l < 0)"
         return False, checks
-    for name, M in [("P", d.P)] + [(f"P_{k + 1}", d.link_P[k]) for k in range(L)]:
-        M = (M + M.T) / 2
-        if np.linalg.eigvalsh(M)[0] <= VERIFY_TOLERANCE * np.abs(M).max():
-            checks["failed"] = f"condition 3 ({name} is not positive definite)"
-            return False, checks
-    nmargin = _relative_margin(network_lmi(block, theta, lam, cbar, cert.alpha, d))
-    checks["network"] = float(nmargin)
-    if not nmargin > VERIFY_TOLERANCE:
-        checks["failed"] = f"condition 1 (network LMI margin {nmargin:.3g})"
+
+    def fail(condition, check_list):
+        outcome, _, failed = checks_outcome(check_list)
+        checks["failed"], checks["outcome"] = f"{condition} ({failed})", outcome
         return False, checks
+
+    positivity = [positive_definite(f"{name} positive definite", M) for name, M in
+                  [("P", d.P)] + [(f"P_{k + 1}", d.link_P[k]) for k in range(L)]]
+    if not all(c.passed for c in positivity):
+        return fail("condition 3", positivity)
+    network = negative_definite("network LMI", network_lmi(block, theta, lam, cbar, cert.alpha,
+                                                           d),
+                                _network_scale(block, theta, lam, cbar, cert.alpha, d))
+    checks["network"] = float(network.margin)
+    if not network.passed:
+        return fail("condition 1", [network])
     senders = [s for _, s, _ in block.link_list]
-    lmargins = []
+    links = []
     for k in range(L):
-        m = _relative_margin(link_lmi(theta, lam, cert.tau_M, cert.alpha, d, k,
-                                      senders[k] < 0))
-        lmargins.append(m)
-        if not m > VERIFY_TOLERANCE:
-            checks["failed"] = f"condition 2 (LMI of link {k + 1}, margin {m:.3g})"
-            return False, checks
+        X = link_lmi(theta, lam, cert.tau_M, cert.alpha, d, k, senders[k] < 0)
+        scale = link_scale(theta, lam, cert.tau_M, cert.alpha, d.link_P[k], d.link_W[k],
+                           d.g[k], d.rho[k], d.b[k])
+        links.append(negative_definite(f"LMI of link {k + 1}", X, scale))
+        if not links[-1].passed:
+            return fail("condition 2", [links[-1]])
     checks["links"] = L
-    checks["link"] = float(min(lmargins))
-    checks["margin"] = float(min(nmargin, min(lmargins)))
+    checks["link"] = float(min(c.margin for c in links))
+    checks["margin"] = float(min(network.margin, checks["link"]))
     return True, checks
 
 
@@ -282,8 +305,7 @@ def certify_block_dense(block, theta, lam, cbar, tau_M, alpha=0.0, phase=True):
         return out
     out.network = network
     ok, checks = verify_dense(block, theta, lam, cbar, out)
-    out.checks, out.margin, out.certified = checks, checks.get("margin"), ok
-    out.status = "certified" if ok else f"not certified: verification failed ({checks['failed']})"
+    _finish(out, ok, checks)
     out.seconds = time.perf_counter() - start
     return out
 

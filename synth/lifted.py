@@ -40,23 +40,36 @@ quadratic), so ``v^T(·)v`` is at most its larger value at ``t = 0`` or ``t = Δ
 ``||G''|| <= ||M||³ e^{||M|| h}/3`` and ``r_i = Δ_i² ||M||³ e^{||M|| h̄} / 6`` (inflated below for
 the rounding of ``G`` and ``G'``). ∎
 
-The cells are uniform; :data:`CELLS` of them over ``[τ_m, τ_M]``.  Every solution is
-re-verified in numpy (:func:`verify_lifted`) and the margin reported is the verified one.
+The cells are graded (:data:`GRADE`); :data:`CELLS` of them over ``[τ_m, τ_M]``.  Every
+solution is re-verified in numpy (:func:`lifted_verification`): ``P ≻ 0`` (the theorem's
+``P ⪰ I`` is the solver's normalisation of a homogeneous condition) and every vertex LMI
+``≺ 0``, each strictly with the margin of :func:`synth.certify.negative_definite`, the
+remainder term using the computed ``λ_max(P)`` plus its rounding bound (the theorem needs an
+upper bound of it); the margin reported is the verified ``m / λ_max(P)``.
 References: the discrete-time approach to aperiodic sampling, Fujioka 2009 (IEEE TAC 54(10));
 the gridding with a norm-bounded remainder follows Hetel, Daafouz & Iung 2006.
 """
 
 import math
 import time
+from collections import OrderedDict
 
 import numpy as np
 import scipy.linalg
 
-from .certify import Certificate
+from .certify import (
+    Certificate,
+    CertificateStatus,
+    _malformed,
+    negative_definite_stack,
+    positive_definite,
+    rounding_bound,
+    verdict,
+)
 from .exceptions import InputError
 
-__all__ = ["lifted_data", "certify_lifted", "verify_lifted", "max_tau_lifted",
-           "certify_network_lifted", "CELLS"]
+__all__ = ["lifted_data", "certify_lifted", "verify_lifted", "lifted_verification",
+           "max_tau_lifted", "certify_network_lifted", "CELLS"]
 
 #: Cells of the grid of ``[τ_m, τ_M]`` (graded: finer towards τ_M, where the decrease of the
 #: worst interval vanishes at the limit; measured on the standard benchmark: 256 cells certify
@@ -96,10 +109,20 @@ def _balanced(system):
     return Mb, d
 
 
+#: :func:`lifted_data` by content (:meth:`synth.sampled.SampledDataSystem.signature`, τ_M,
+#: τ_m, cells; read-only arrays), the least recently used dropped beyond
+#: :data:`_DATA_CACHE_SIZE`: a re-verification (:func:`synth.netcert.verify_network`) or a
+#: second certificate of the same block at the same τ_M needs no new exponentials (measured:
+#: 0.25 s of the 0.35 s of one certificate of the standard benchmark are this data).
+_DATA_CACHE = OrderedDict()
+#: Entries of :data:`_DATA_CACHE` (about 40 kB each for a 4-state block and 256 cells).
+_DATA_CACHE_SIZE = 32
+
+
 def lifted_data(system, tau_M, tau_m=0.0, cells=CELLS):
     """The vertices ``(h̄, L, c)`` of every cell (see the module docstring), as arrays
     ``(hbar (2K,), L (2K, n, n), c (2K,))``, in the coordinates balanced by ``D_ξ =
-    diag(d_ξ)`` (:func:`_balanced`), and ``d_ξ`` (the fourth item).
+    diag(d_ξ)`` (:func:`_balanced`), and ``d_ξ`` (the fourth item); read-only.
 
     The remainder uses ``||G''(h)|| <= ||J_ξ M|| ||M||² sup_{s <= h} ||e^{Ms}|| / 3``; the
     supremum is bounded on a grid of step ``δ`` by ``max_j ||e^{M s_j}|| e^{||M|| δ}``
@@ -108,6 +131,20 @@ def lifted_data(system, tau_M, tau_m=0.0, cells=CELLS):
     if len(system.clocks) != 1:
         raise InputError(f"the lifted certificate needs one sampling clock, the system has "
                          f"{len(system.clocks)}")
+    key = (system.signature(), float(tau_M), float(tau_m), int(cells))
+    if key in _DATA_CACHE:
+        _DATA_CACHE.move_to_end(key)
+        return _DATA_CACHE[key]
+    rows = _lifted_data(system, tau_M, tau_m, cells)
+    for a in rows:
+        a.flags.writeable = False
+    _DATA_CACHE[key] = rows
+    while len(_DATA_CACHE) > _DATA_CACHE_SIZE:
+        _DATA_CACHE.popitem(last=False)
+    return rows
+
+
+def _lifted_data(system, tau_M, tau_m, cells):
     M, d = _balanced(system)
     n = system.n
     Jx = np.eye(M.shape[0])[:n]
@@ -115,28 +152,35 @@ def lifted_data(system, tau_M, tau_m=0.0, cells=CELLS):
     normJM = float(np.linalg.norm(Jx @ M, 2))
     delta = tau_M / SUP_STEPS
     step = scipy.linalg.expm(M * delta)
-    E = np.eye(M.shape[0])
-    sup = np.empty(SUP_STEPS + 1)
-    for j in range(SUP_STEPS + 1):
-        sup[j] = np.linalg.norm(E, 2)
-        E = E @ step
+    powers = np.empty((SUP_STEPS + 1,) + M.shape)  # e^{M s_j}, s_j = j δ
+    powers[0] = np.eye(M.shape[0])
+    for j in range(SUP_STEPS):
+        powers[j + 1] = powers[j] @ step
+    sup = np.linalg.norm(powers, 2, axis=(1, 2))  # one batched SVD call
     sup = np.maximum.accumulate(sup) * math.exp(normM * delta) * (1 + ROUNDING * SUP_STEPS)
     u = np.linspace(0.0, 1.0, cells + 1)
     edges = tau_m + (tau_M - tau_m) * (1 - (1 - u) ** GRADE)
     edges[-1] = tau_M
-    hbar, Ls, cs = [], [], []
-    for a, b in zip(edges[:-1], edges[1:]):
-        width = b - a
+    Gs, dGs = [], []
+    for a in edges[:-1]:
         _, p1, p2 = _phis(M * a)
-        G = Jx @ M @ p1 @ Jx.T
-        dG = Jx @ M @ M @ (p1 - p2) @ Jx.T
+        Gs.append(Jx @ M @ p1 @ Jx.T)
+        dGs.append(Jx @ M @ M @ (p1 - p2) @ Jx.T)
+    widths = [b - a for a, b in zip(edges[:-1], edges[1:])]
+    vertices = [(G, G + width * dG) for G, dG, width in zip(Gs, dGs, widths)]
+    # the spectral norms in batched SVD calls (the same LAPACK routine, the same bits)
+    norms = np.linalg.norm(np.array(Gs + dGs + [L for pair in vertices for L in pair]), 2,
+                           axis=(1, 2))
+    K = len(Gs)
+    hbar, Ls, cs = [], [], []
+    for i, (b, width) in enumerate(zip(edges[1:], widths)):
         bound = sup[min(SUP_STEPS, int(math.ceil(b / delta)))]
         r = width**2 * normJM * normM**2 * bound / 6
-        r += ROUNDING * (np.linalg.norm(G, 2) + width * np.linalg.norm(dG, 2) + 1.0)
-        for L in (G, G + width * dG):
+        r += ROUNDING * (norms[i] + width * norms[K + i] + 1.0)
+        for k, L in enumerate(vertices[i]):
             hbar.append(b)
             Ls.append(L)
-            cs.append(r * (2 + 2 * b * np.linalg.norm(L, 2) + b * r))
+            cs.append(r * (2 + 2 * b * norms[2 * K + 2 * i + k] + b * r))
     return np.array(hbar), np.array(Ls), np.array(cs), d[:n]
 
 
@@ -144,25 +188,54 @@ def _vertex_matrix(P, lam_max, hbar, L, c):
     return L.T @ P + P @ L + hbar * L.T @ P @ L + c * lam_max * np.eye(P.shape[0])
 
 
-def verify_lifted(system, P, tau_M, tau_m=0.0, cells=CELLS, rows=None):
-    """Re-verify ``P`` in numpy from the definitions: ``(ok, relative margin, decay rate)``
-    (margin ``m / λ_max(P)`` of the module docstring; decay rate ``m / (2 λ_max(P))``)."""
-    hbar, Ls, cs, dx = rows if rows is not None else lifted_data(system, tau_M, tau_m, cells)
+def lifted_verification(system, P, tau_M, tau_m=0.0, cells=CELLS, rows=None):
+    """Re-verify ``P`` in numpy from the definitions of the module docstring.
+
+    Conditions, each strict with the margin of :func:`synth.certify.negative_definite`
+    (tolerance ``max(VERIFY_TOLERANCE, rounding bound / ||X||)``), in the balanced coordinates
+    of the vertex data (a congruence by the exact diagonal ``D_ξ``: it keeps definiteness):
+
+    * ``P ≻ 0``;
+    * at every vertex, ``L^T P + P L + h̄ L^T P L + c λ̄ I ≺ 0``, with ``λ̄`` the computed
+      ``λ_max(P)`` plus its rounding bound (an upper bound of the exact one, as the theorem's
+      remainder term needs).
+
+    Returns
+    -------
+    Verification
+        ``values`` holds ``P`` (original coordinates), ``margin`` (``m / λ̄`` of the module
+        docstring, ``m`` the smallest vertex margin) and ``decay_rate`` (``margin / 2``).
+    """
     P = np.asarray(P, dtype=float)
     if P.shape != (system.n, system.n) or not np.all(np.isfinite(P)):
-        return False, None, None
-    P = (P + P.T) / 2 * np.outer(dx, dx)  # the balanced coordinates of the vertex data
-    eig = np.linalg.eigvalsh(P)
-    if eig[0] <= 0:
-        return False, None, None
-    lam_max = float(eig[-1])
-    worst = -math.inf
-    for hb, L, c in zip(hbar, Ls, cs):
-        X = _vertex_matrix(P, lam_max, hb, L, c)
-        worst = max(worst, float(np.linalg.eigvalsh((X + X.T) / 2)[-1]))
-    margin = -worst / lam_max
-    ok = margin > 1e-12
-    return bool(ok), float(margin), (float(margin / 2) if ok else None)
+        return _malformed(f"P must be a finite {system.n} x {system.n} matrix")
+    hbar, Ls, cs, dx = rows if rows is not None else lifted_data(system, tau_M, tau_m, cells)
+    Pb = (P + P.T) / 2 * np.outer(dx, dx)  # the balanced coordinates of the vertex data
+    normP = float(np.linalg.norm(Pb))
+    checks = [positive_definite("P positive definite", Pb)]
+    lam_max = float(np.linalg.eigvalsh(Pb)[-1]) + rounding_bound(len(Pb), normP)
+    LT = np.transpose(Ls, (0, 2, 1))
+    Xs = (LT @ Pb + Pb @ Ls + hbar[:, None, None] * (LT @ Pb @ Ls)
+          + (cs * lam_max)[:, None, None] * np.eye(len(Pb)))  # _vertex_matrix, every vertex
+    normL = np.linalg.norm(Ls, axis=(1, 2))
+    scales = (2 * normL + hbar * normL**2) * normP + cs * lam_max * math.sqrt(len(Pb))
+    names = [f"vertex LMI {k + 1} (h = {hb:.6g} s)" for k, hb in enumerate(hbar)]
+    checks += negative_definite_stack(names, Xs, scales)
+    worst = float(np.max(np.linalg.eigvalsh((Xs + np.transpose(Xs, (0, 2, 1))) / 2)[:, -1]))
+    out = verdict(checks, {"P": (P + P.T) / 2})
+    if lam_max > 0 and math.isfinite(worst):
+        out.values["margin"] = -worst / lam_max
+        if out.ok:
+            out.values["decay_rate"] = -worst / lam_max / 2
+    return out
+
+
+def verify_lifted(system, P, tau_M, tau_m=0.0, cells=CELLS, rows=None):
+    """Re-verify ``P`` (:func:`lifted_verification`): ``(ok, relative margin, decay rate)``
+    (margin ``m / λ_max(P)`` of the module docstring; decay rate ``m / (2 λ_max(P))``, None
+    when not verified)."""
+    out = lifted_verification(system, P, tau_M, tau_m, cells, rows)
+    return out.ok, out.values.get("margin"), out.values.get("decay_rate")
 
 
 def _svec_basis(n):
@@ -234,18 +307,27 @@ def certify_lifted(system, tau_M, tau_m=0.0, cells=CELLS):
     seconds = time.perf_counter() - start
     status = str(sol.status)
     if status != "Solved":
+        # Clarabel's infeasibility certificates are "not certified"; anything else (e.g.
+        # "AlmostSolved", iteration limits) is a solver failure
+        kind = (CertificateStatus.NOT_CERTIFIED if "Infeasible" in status
+                else CertificateStatus.SOLVER_FAILED)
         return Certificate(False, "lifted", tau_M, tau_m, 0.0, None,
-                           f"not certified: solver status {status!r}", seconds)
+                           kind.message(f"solver status {status!r}"), seconds, outcome=kind)
     x = np.asarray(sol.x, dtype=float)
     P = sum(x[m] * basis[m] for m in range(d)) / np.outer(dx, dx)  # back from D_ξ-balanced
-    ok, margin, rate = verify_lifted(system, P, tau_M, tau_m, cells, rows)
+    check = lifted_verification(system, P, tau_M, tau_m, cells, rows)
     seconds = time.perf_counter() - start
-    if not ok:
+    margin = check.values.get("margin")
+    if not check.ok:
+        detail = (check.detail if check.outcome is CertificateStatus.MARGIN_BELOW_TOLERANCE
+                  else f"the solution failed the independent verification ({check.detail})")
         return Certificate(False, "lifted", tau_M, tau_m, 0.0, margin,
-                           "not certified: the solution failed the independent verification",
-                           seconds, {"P": P})
-    return Certificate(True, "lifted", tau_M, tau_m, 0.0, margin, "certified", seconds,
-                       {"P": P, "decay_rate": rate})
+                           check.outcome.message(detail), seconds, {"P": P},
+                           outcome=check.outcome)
+    return Certificate(True, "lifted", tau_M, tau_m, 0.0, margin,
+                       CertificateStatus.CERTIFIED.message(), seconds,
+                       {"P": P, "decay_rate": check.values["decay_rate"]},
+                       outcome=CertificateStatus.CERTIFIED)
 
 
 def max_tau_lifted(system, tau_m=0.0, hi=None, rel_tol=1e-4, cells=CELLS, progress=None):
@@ -320,7 +402,7 @@ def certify_network_lifted(network, theta, lam, cbar, tau_M, tau_m=0.0, max_tau=
         raise InputError(f"{network.name}: --method lifted needs an acyclic follower graph "
                          "(a cycle joins several sampling clocks in one block)")
     start = time.perf_counter()
-    done, rows = {}, []
+    done, rows, certificates = {}, [], []
     for k, blk in enumerate(blocks):
         key = (blk.A.tobytes(), blk.G.tobytes(), blk.E.tobytes(), blk.F.tobytes())
         if key not in done:
@@ -337,13 +419,17 @@ def certify_network_lifted(network, theta, lam, cbar, tau_M, tau_m=0.0, max_tau=
         if max_tau:
             row["tau_M_max"] = best
         rows.append(row)
+        certificates.append(c)
     certified = all(r["certified"] for r in rows)
     out = NetworkCertificate(
         certified, "lifted", {"theta": theta, "lambda": lam, "cbar": cbar}, tau_M, tau_m,
         min(r["margin"] for r in rows) if certified else None, time.perf_counter() - start,
         True, rows, status="certified" if certified else next(
             r["status"] for r in rows if not r["certified"]),
-        cascade_depth=2 * _depth(network))
+        cascade_depth=2 * _depth(network),
+        outcome=CertificateStatus.CERTIFIED if certified else next(
+            c.outcome for c in certificates if not c.certified),
+        certificates=certificates, request={"method": "lifted"})
     if certified:
         out.decay_rate = min(r["decay_rate"] for r in rows)
     if max_tau:

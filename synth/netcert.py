@@ -15,7 +15,10 @@ certificate's dense form (:mod:`synth.dense`) reaches 0.0404 s on that block wit
 about 1 s per step.  The whole
 loop is certified when every block is; its certified decay rate is the smallest block rate
 (any smaller rate holds for the cascade) and its largest certified ``τ_M`` the smallest block
-value.  The ultimate bound for a bounded leader input is certified on the whole loop.
+value.  The ultimate bound for a bounded leader input is certified on the whole loop.  A
+:class:`NetworkCertificate` keeps its blocks' certificates, and :func:`verify_network`
+re-verifies it from them alone: the decomposition (exact zero couplings) and every block's
+strict conditions with their stated margins.
 
 :func:`tune` searches (θ, λ, c̄) for the largest certified decay rate: a pattern search in
 ``(log θ, log(λ/θ), log c̄)`` from ``θ = 1.3/τ_M``, ``λ = 0.1 θ``, ``c̄ = 1`` with steps that halve
@@ -39,20 +42,27 @@ blocks stand for 10 followers.
 """
 
 import dataclasses
-import hashlib
 import math
 import time
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from .certify import certify, decay_rate, max_tau_M, ultimate_bound
+from .certify import (
+    CertificateStatus,
+    Verification,
+    certify,
+    decay_rate,
+    max_tau_M,
+    ultimate_bound,
+    verify_values,
+)
 from .exceptions import CertificateError, InputError
 from .sampled import consensus_components, consensus_loop, link_weights, scc_order
 from .spectral import SPECTRAL_LIMIT
 
-__all__ = ["NetworkCertificate", "certify_network", "TuneResult", "tune", "FULL_LIMIT",
-           "IMPROVEMENT", "NETWORK_METHODS", "check_size", "loop_size"]
+__all__ = ["NetworkCertificate", "certify_network", "verify_network", "TuneResult", "tune",
+           "FULL_LIMIT", "IMPROVEMENT", "NETWORK_METHODS", "check_size", "loop_size"]
 
 #: Methods for a network: the monolithic LMIs of :mod:`synth.certify` (``clock`` handles one
 #: clock only), the scalable certificate of :mod:`synth.spectral`, and ``auto``.
@@ -83,16 +93,9 @@ IMPROVEMENT = 0.02
 
 
 def _signature(system):
-    """Bytes identifying a block's LMI data exactly (equal signatures: equal certificates)."""
-    h = hashlib.sha256()
-    for M in (system.A, system.G, system.E, system.F, system.D):
-        M = np.ascontiguousarray(M, dtype=float)
-        h.update(repr(M.shape).encode())
-        h.update(M.tobytes())
-    h.update(repr([np.asarray(c).tolist() for c in system.clocks]).encode())
-    blocks = None if system.blocks is None else [np.asarray(b).tolist() for b in system.blocks]
-    h.update(repr(blocks).encode())
-    return h.hexdigest()
+    """Bytes identifying a block's LMI data exactly (equal signatures: equal certificates):
+    :meth:`synth.sampled.SampledDataSystem.signature`."""
+    return system.signature()
 
 
 def _distinct(comps):
@@ -138,6 +141,21 @@ class NetworkCertificate:
     cascade_depth: int = 1
     formation: str | None = None
     bracket: dict | None = None
+    #: :class:`synth.certify.CertificateStatus` of the verdict (``status`` is its report text):
+    #: the first uncertified block's, derived from ``certified`` when not given.
+    outcome: CertificateStatus | None = None
+    #: Per component (the order of ``components``): the block's certificate object
+    #: (:class:`synth.certify.Certificate` or :class:`synth.splitloop.BlockCertificate`), what
+    #: :func:`verify_network` re-verifies; not written to JSON.
+    certificates: list = field(default_factory=list, repr=False)
+    #: The ``method`` and ``structure`` arguments the certificate was computed with (to rebuild
+    #: its blocks).
+    request: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        if self.outcome is None:
+            self.outcome = (CertificateStatus.CERTIFIED if self.certified
+                            else CertificateStatus.NOT_CERTIFIED)
 
     def as_dict(self):
         d = {"certified": self.certified, "method": self.method, "gains": dict(self.gains),
@@ -268,14 +286,15 @@ def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True
 
 
 def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0, progress=None):
-    """``(certified, margin, status, extra)`` for one block at ``(τ_M, α)``."""
+    """``(certified, margin, status, extra, certificate)`` for one block at ``(τ_M, α)``."""
     from .spectral import certify_block
 
     if block.method == "spectral":
         c = certify_block(block.data, theta, lam, cbar, tau_M, alpha, progress=progress)
         extra = {"structure": c.form, "kappa": _finite(c.kappa),
-                 "checked": {k: _finite(v) for k, v in c.checks.items() if k != "failed"}}
-        return c.certified, c.margin, c.status, extra
+                 "checked": {k: _finite(v) for k, v in c.checks.items()
+                             if k not in ("failed", "outcome")}}
+        return c.certified, c.margin, c.status, extra, c
     comp = block.system
     cert = certify(comp, tau_M, tau_m, block.method, alpha)
     structure_used = "agent" if comp.blocks is not None else "full"
@@ -284,7 +303,7 @@ def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0, progress=No
         retry = certify(full, tau_M, tau_m, block.method, alpha)
         if retry.certified:
             block.system, cert, structure_used = full, retry, "full"
-    return cert.certified, cert.margin, cert.status, {"structure": structure_used}
+    return cert.certified, cert.margin, cert.status, {"structure": structure_used}, cert
 
 
 def _finite(value):
@@ -362,7 +381,7 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
     NetworkCertificate
     """
     if method not in NETWORK_METHODS:
-        raise ValueError(f"unknown method {method!r} for a network (valid: "
+        raise InputError(f"unknown method {method!r} for a network (valid: "
                          f"{', '.join(NETWORK_METHODS)})")
     check_size(network, method, decompose)
     start = time.perf_counter()
@@ -372,17 +391,17 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
         if blk.method == "looped" and blk.system.L > 3:
             raise InputError(f"method 'looped' handles at most 3 clocks per block; a block of "
                              f"{blk.system.name} has {blk.system.L} (use 'wirtinger')")
-    done = []  # per distinct block: (certified, margin, status, extra, seconds)
+    done = []  # per distinct block: (certified, margin, status, extra, seconds, certificate)
     for k, blk in enumerate(unique):
         if progress is not None:
             progress.update(1, status=f"block {k + 1}/{len(unique)}: certify ({blk.method})")
         t0 = time.perf_counter()
-        ok, margin, status, extra = _certify_block(blk, theta, lam, cbar, tau_M, tau_m,
-                                                   progress=progress)
-        done.append((ok, margin, status, extra, time.perf_counter() - t0))
+        ok, margin, status, extra, cert = _certify_block(blk, theta, lam, cbar, tau_M, tau_m,
+                                                         progress=progress)
+        done.append((ok, margin, status, extra, time.perf_counter() - t0, cert))
     results = []
     for blk, u in zip(blocks, index):
-        ok, margin, status, extra, seconds = done[u]
+        ok, margin, status, extra, seconds, _ = done[u]
         row = {"name": blk.name, "method": unique[u].method, **unique[u].size(),
                "certified": ok, "margin": margin, "status": status, "solve_seconds": seconds,
                "same_as": index.index(u)}
@@ -390,13 +409,19 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
         results.append(row)
     certified = all(r["certified"] for r in results)
     margins = [r["margin"] for r in results if r["margin"] is not None]
+    failing = next((done[u][5] for u in index if not done[u][0]), None)
     out = NetworkCertificate(certified, _method_label(method, unique),
                              {"theta": theta, "lambda": lam, "cbar": cbar},
                              tau_M, tau_m, min(margins) if certified and margins else None, 0.0,
                              decomposed, results,
                              status="certified" if certified else next(
                                  r["status"] for r in results if not r["certified"]),
-                             cascade_depth=_depth(network) if decomposed else 1)
+                             cascade_depth=_depth(network) if decomposed else 1,
+                             outcome=CertificateStatus.CERTIFIED if certified
+                             else failing.outcome,
+                             certificates=[done[u][5] for u in index],
+                             request={"method": method, "structure": structure,
+                                      "decompose": decompose})
     if decay and certified:
         rates = []
         for k, blk in enumerate(unique):
@@ -435,6 +460,92 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
                                                        delta0, progress)
     out.solve_seconds = time.perf_counter() - start
     return out
+
+
+def verify_network(network, cert, tau_M=None):
+    """Re-verify a network certificate from the certificates of its blocks.
+
+    The blocks are built again from ``network`` and the gains (not taken from the
+    certificate): the decomposition must hold again exactly (the loop block-triangular with
+    the same blocks: :func:`synth.sampled.cascade_components` compares the couplings with 0
+    exactly), and every block's certificate must pass its own re-verification at ``τ_M``
+    (default the certificate's): :func:`synth.certify.verify_values` for a monolithic block,
+    :func:`synth.spectral.verify_block` for a spectral one, :func:`synth.lifted.lifted_verification`
+    for the lifted method's blocks; each strict condition with the margin those functions
+    state.  The cascade theorem of :func:`synth.sampled.cascade_components` then gives the
+    loop.
+
+    Parameters
+    ----------
+    network : Network
+    cert : NetworkCertificate
+        As returned by :func:`certify_network` or :func:`synth.lifted.certify_network_lifted`.
+    tau_M : float, optional
+        Re-check the same matrices at another ``τ_M``.
+
+    Returns
+    -------
+    synth.certify.Verification
+        The first refuted (else undecided) block's verdict, prefixed by its name.
+    """
+    tau_M = cert.tau_M if tau_M is None else float(tau_M)
+    g = cert.gains
+    theta, lam, cbar = g["theta"], g["lambda"], g["cbar"]
+    rows, certs = cert.components, cert.certificates
+    if len(certs) != len(rows) or not rows:
+        return _network_refusal("the certificate carries no block certificates")
+    if cert.method == "lifted":
+        from .lifted import lifted_verification
+        from .sampled import link_components
+
+        blocks = link_components(network, consensus_loop(network, theta, lam, cbar, "full"))
+        if blocks is None or len(blocks) != len(rows):
+            return _network_refusal("the loop does not split into the certificate's blocks")
+        verdicts = [lifted_verification(blk, c.values.get("P"), tau_M, cert.tau_m)
+                    for blk, c in zip(blocks, certs)]
+    else:
+        request = cert.request or {"method": cert.method.split(" ")[0], "structure": "agent",
+                                   "decompose": cert.decomposed}
+        blocks, decomposed = _blocks(network, theta, lam, cbar, request["method"],
+                                     request["structure"], request["decompose"])
+        if decomposed != cert.decomposed or len(blocks) != len(rows):
+            return _network_refusal("the loop does not split into the certificate's blocks")
+        verdicts = [_verify_block(blk, c, theta, lam, cbar, tau_M, cert.tau_m)
+                    for blk, c in zip(blocks, certs)]
+    for kind in (CertificateStatus.NOT_CERTIFIED, CertificateStatus.MARGIN_BELOW_TOLERANCE):
+        for row, v in zip(rows, verdicts):
+            if v.outcome is kind:
+                return Verification(kind, v.margin, f"{row['name']}: {v.detail}", v.checks)
+    margins = [v.margin for v in verdicts if v.margin is not None]
+    return Verification(CertificateStatus.CERTIFIED, min(margins) if margins else None, "",
+                        [c for v in verdicts for c in v.checks])
+
+
+def _network_refusal(why):
+    return Verification(CertificateStatus.NOT_CERTIFIED, None, why)
+
+
+def _verify_block(block, cert, theta, lam, cbar, tau_M, tau_m):
+    """One block's re-verification (:func:`verify_network`) as a Verification."""
+    from .splitloop import BlockCertificate
+
+    if block.method == "spectral":
+        from .spectral import verify_block
+
+        if not isinstance(cert, BlockCertificate):
+            return _network_refusal("a spectral block needs a spectral certificate")
+        if tau_M != cert.tau_M:
+            link = (None if cert.link is None
+                    else dataclasses.replace(cert.link, tau_M=tau_M))
+            cert = dataclasses.replace(cert, tau_M=tau_M, link=link)
+        ok, checks = verify_block(block.data, theta, lam, cbar, cert)
+        if ok:
+            return Verification(CertificateStatus.CERTIFIED, checks.get("margin"))
+        return Verification(checks.get("outcome", CertificateStatus.NOT_CERTIFIED), None,
+                            checks["failed"])
+    if isinstance(cert, BlockCertificate) or cert.method != block.method:
+        return _network_refusal(f"a {block.method} block needs a {block.method} certificate")
+    return verify_values(block.system, block.method, cert.values, tau_M, tau_m, cert.alpha)
 
 
 def _depth(network):
@@ -634,7 +745,7 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
         When no candidate could be certified (exit status 3 on the command line).
     """
     if method not in NETWORK_METHODS:
-        raise ValueError(f"unknown method {method!r} for a network (valid: "
+        raise InputError(f"unknown method {method!r} for a network (valid: "
                          f"{', '.join(NETWORK_METHODS)})")
     if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
         raise InputError(f"jobs must be an integer >= 1, got {jobs!r}")

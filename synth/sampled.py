@@ -121,6 +121,23 @@ class SampledDataSystem:
             J[self.n + c, self.n + c] = 0.0
         return J
 
+    def signature(self):
+        """A digest of everything an LMI built from this system depends on: the bytes and
+        shapes of ``A, G, E, F, D``, the clocks, the Lyapunov blocks and the looped supports
+        (not the name or the output groups).  Equal signatures: equal problems and equal
+        certificates; a system changed in place gets a new signature."""
+        import hashlib
+
+        h = hashlib.sha256()
+        for M in (self.A, self.G, self.E, self.F, self.D):
+            M = np.ascontiguousarray(M, dtype=float)
+            h.update(repr(M.shape).encode())
+            h.update(M.tobytes())
+        for part in (self.clocks, self.blocks, self.supports):
+            h.update(repr(None if part is None else [np.asarray(c).tolist() for c in part])
+                     .encode())
+        return h.hexdigest()
+
     def synchronous(self):
         """The same system with one clock for all of z (synchronous sampling)."""
         return SampledDataSystem(self.A, self.G, self.E, self.F, self.D, [np.arange(self.p)],
@@ -211,7 +228,7 @@ def consensus_loop(network, theta, lam, cbar, structure="agent"):
     elif structure == "full":
         blocks, supports = None, None
     else:
-        raise ValueError(f"unknown structure {structure!r} (valid: agent, full)")
+        raise InputError(f"unknown structure {structure!r} (valid: agent, full)")
     return SampledDataSystem(Acal, G, E, np.zeros((L, L)), D, [np.array([k]) for k in range(L)],
                              blocks, [np.arange(2 * i, 2 * i + 2) for i in range(N)], supports,
                              name=f"consensus({network.name}, theta={theta:g}, lambda={lam:g}, "

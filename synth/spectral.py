@@ -108,6 +108,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .certify import (
+    CertificateStatus,
+    Check,
+    positive_definite,
+    rounding_bound,
+)
 from .dense import certify_block_dense, dense_decay_rate, dense_max_tau, verify_dense
 from .exceptions import InputError
 from .splitloop import (  # noqa: F401  (re-exported: the public names of both certificates)
@@ -121,14 +127,17 @@ from .splitloop import (  # noqa: F401  (re-exported: the public names of both c
     BlockData,
     LinkCertificate,
     _bisect,
+    _finish,
     _gains_check,
     _link_lmi,
     _solve_fresh,
     _solved,
     block_data,
     certify_link,
+    checks_outcome,
     continuous_abscissa,
     first_unstable_period,
+    link_checks,
     link_matrices,
     mode_matrices,
     periodic_limit,
@@ -194,6 +203,10 @@ def _mode_lmi(mu, theta, lam, cbar, alpha, g2, X):
 
 
 _MODE_PROBLEM = {}
+#: Floor of ``X_k`` in the solver (``X_k ⪰ _MODE_X_FLOOR I``; the mode LMI's ``-1`` entry
+#: fixes the scale, so this only keeps the solver away from singular X).  The verification
+#: asks ``X_k ≻ 0`` with the margin of :func:`synth.certify.positive_definite`.
+_MODE_X_FLOOR = 1e-9
 
 
 def _mode_problem():
@@ -209,7 +222,7 @@ def _mode_problem():
     top = X @ A0
     XB = X @ Bh
     M = cp.bmat([[top + top.H + two_alpha * X, XB], [XB.H, np.zeros((1, 1))]]) + Q
-    cons = [X >> 1e-9 * np.eye(6), (M + M.H) / 2 << -MODE_MARGIN * np.eye(7)]
+    cons = [X >> _MODE_X_FLOOR * np.eye(6), (M + M.H) / 2 << -MODE_MARGIN * np.eye(7)]
     prob = cp.Problem(cp.Minimize(0), cons)
     _MODE_PROBLEM["p"] = (prob, X, A0, Bh, Q, two_alpha)
     return _MODE_PROBLEM["p"]
@@ -238,12 +251,22 @@ def certify_mode(mu, theta, lam, cbar, alpha, g2):
 
 
 def _mode_margin(mu, theta, lam, cbar, alpha, g2, X):
-    """Absolute margin ``-λ_max`` of the mode LMI, or -inf when X is not positive definite."""
+    """Absolute margin ``-λ_max`` of the mode LMI, or -inf when X is not positive definite
+    (strictly, with the margin of :func:`synth.certify.positive_definite`)."""
     X = (X + X.conj().T) / 2
-    if not np.all(np.isfinite(X)) or np.linalg.eigvalsh(X)[0] <= 0:
+    if not np.all(np.isfinite(X)) or not positive_definite("X", X).passed:
         return -np.inf
     M = _mode_lmi(mu, theta, lam, cbar, alpha, g2, X)
     return float(-np.linalg.eigvalsh((M + M.conj().T) / 2)[-1])
+
+
+def _mode_scale(mu, theta, lam, cbar, alpha, g2, X):
+    """``Σ_t Π ||factor||_F`` of the products :func:`_mode_lmi` assembles (the ``scale`` of
+    :func:`synth.certify.rounding_bound`)."""
+    Ahat, Bhat, Cr = mode_matrices(mu, theta, lam, cbar)
+    normX = float(np.linalg.norm(X))
+    return (2 * normX * (float(np.linalg.norm(Ahat)) + alpha + float(np.linalg.norm(Bhat)))
+            + g2 * float(np.linalg.norm(Cr)) ** 2 + 1.0)
 
 
 def residual_bound(E_norm, theta, lam, cbar, X_norm):
@@ -341,7 +364,7 @@ def _form(block, form):
     if form == "auto":
         return "dense" if block.H.shape[0] <= DENSE_NETWORK_LIMIT else "modal"
     if form not in ("dense", "modal"):
-        raise ValueError(f"unknown form {form!r} (valid: auto, dense, modal)")
+        raise InputError(f"unknown form {form!r} (valid: auto, dense, modal)")
     return form
 
 
@@ -397,10 +420,7 @@ def certify_block(block, theta, lam, cbar, tau_M, alpha=0.0, link=None, progress
     out.modes = [(complex(mu[k]), X[k]) for k in keep]
     out.residual = E_norm
     ok, checks = verify_block(block, theta, lam, cbar, out)
-    out.checks = checks
-    out.margin = checks.get("margin")
-    out.certified = ok
-    out.status = "certified" if ok else f"not certified: verification failed ({checks['failed']})"
+    _finish(out, ok, checks)
     out.seconds = time.perf_counter() - start
     return out
 
@@ -410,6 +430,15 @@ def verify_block(block, theta, lam, cbar, cert):
 
     The modal data are recomputed from ``block.H`` (not taken from the certificate); each
     eigenvalue must carry a mode certificate (its own, or the conjugate of its conjugate's).
+    Conditions and margins (:func:`synth.certify.negative_definite`: relative to the matrix's
+    norm, tolerance ``max(VERIFY_TOLERANCE, rounding bound)``):
+
+    1. the link: ``P ≻ 0`` and the link LMI ``≺ 0`` (:func:`synth.splitloop.link_checks`;
+       ``W_z >= 0``, ``γ > 0`` exactly);
+    2. every mode: ``X_k ≻ 0`` strictly;
+    3. the tie and the rounding of ``E``: ``(min_k m_k - residual_bound) / max(1, ||X||)``
+       above the larger of ``VERIFY_TOLERANCE`` and the mode LMIs' rounding bound (7 rows)
+       over the same scale, ``m_k = -λ_max`` of mode k's LMI.
 
     Returns
     -------
@@ -417,7 +446,9 @@ def verify_block(block, theta, lam, cbar, cert):
     checks : dict
         ``link`` (margin of condition 1), ``modes`` (how many mode LMIs were checked),
         ``kappa``, ``residual`` (the bound of condition 3), ``margin`` (the smallest relative
-        margin) and ``failed`` (the first condition that failed, or None).
+        margin), ``failed`` (the first condition that failed, or None) and, when not
+        verified, ``outcome`` (:class:`synth.certify.CertificateStatus`; absent: not
+        certified).
     """
     if cert.form == "dense":
         return verify_dense(block, theta, lam, cbar, cert)
@@ -427,10 +458,13 @@ def verify_block(block, theta, lam, cbar, cert):
             theta, lam, cert.tau_M, cert.alpha):
         checks["failed"] = "the link certificate is for other gains or another tau_M/rate"
         return False, checks
+    conditions = link_checks(link)  # condition 1: link P ≻ 0, link LMI ≺ 0
     ok, lmargin = verify_link(link)
     checks["link"] = lmargin
     if not ok:
-        checks["failed"] = "condition 1 (link LMI)"
+        outcome, _, failed = checks_outcome(conditions)
+        checks["failed"] = f"condition 1 (link LMI: {failed})"
+        checks["outcome"] = outcome
         return False, checks
     checks["form"] = "modal"
     mu, n_d, n_c, kappa, E_norm = _modal(block)
@@ -442,7 +476,7 @@ def verify_block(block, theta, lam, cbar, cert):
     table = {}
     for m, X in cert.modes:
         table[(float(m.real), float(m.imag))] = X
-    margins, X_norm = [], 0.0
+    margins, scales, X_norm = [], [], 0.0
     for m in mu:
         key = (float(m.real), float(m.imag))
         if key in table:
@@ -452,18 +486,34 @@ def verify_block(block, theta, lam, cbar, cert):
         else:
             checks["failed"] = f"no certificate for the mode mu = {m:.6g}"
             return False, checks
+        X = np.asarray(X)
+        if X.shape != (6, 6) or not np.all(np.isfinite(X)):
+            checks["failed"] = f"the certificate of the mode mu = {m:.6g} is malformed"
+            return False, checks
+        conditions.append(positive_definite(f"X of the mode mu = {m:.6g} positive definite", X))
         margins.append(_mode_margin(m, theta, lam, cbar, cert.alpha, g2, X))
+        scales.append(_mode_scale(m, theta, lam, cbar, cert.alpha, g2, X))
         X_norm = max(X_norm, float(np.linalg.norm(X, 2)))
     checks["modes"] = len(margins)
     worst = min(margins) if margins else math.inf
     bound = residual_bound(E_norm, theta, lam, cbar, X_norm)
     checks["residual"] = bound
     checks["mode_margin"] = worst
-    if not worst > bound + VERIFY_TOLERANCE * max(1.0, X_norm):
+    # conditions 2-3: min_k m_k > residual bound, strictly, relative to max(1, ||X||) (the
+    # mode LMI's -1 entry and X set its size); the tolerance is the verification floor or the
+    # rounding bound of the mode LMIs (7 rows), whichever is larger
+    unit = max(1.0, X_norm)
+    tie = (worst - bound) / unit if math.isfinite(worst) else -math.inf
+    tolerance = max([VERIFY_TOLERANCE] + [rounding_bound(7, s) / unit for s in scales])
+    conditions.append(Check("conditions 2-3 (mode margin above the rounding bound of E)", tie,
+                            tolerance))
+    outcome, _, failed = checks_outcome(conditions)
+    if outcome is not CertificateStatus.CERTIFIED:
         checks["failed"] = (f"condition 2/3 (mode margin {worst:.3g} against the rounding "
-                            f"bound {bound:.3g})")
+                            f"bound {bound:.3g}: {failed})")
+        checks["outcome"] = outcome
         return False, checks
-    checks["margin"] = float(min(lmargin, worst / max(1.0, X_norm)))
+    checks["margin"] = float(min(lmargin, worst / unit))
     return True, checks
 
 

@@ -25,19 +25,30 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .certify import (
+    VERIFY_TOLERANCE,
+    CertificateStatus,
+    negative_definite,
+    positive_definite,
+    verdict,
+)
 from .exceptions import InputError
 
 __all__ = ["LinkCertificate", "BlockData", "BlockCertificate", "link_matrices", "certify_link",
            "verify_link", "mode_matrices", "block_data", "periodic_limit",
            "first_unstable_period", "continuous_abscissa", "synchronous_screen",
-           "VERIFY_TOLERANCE", "MODE_MARGIN",
-           "SPECTRAL_LIMIT"]
+           "VERIFY_TOLERANCE", "MODE_MARGIN", "SPECTRAL_LIMIT", "link_checks", "link_scale"]
 
 
-#: Relative margin the verification demands of every LMI (as in :mod:`synth.certify`).
-VERIFY_TOLERANCE = 1e-9
 #: Strictness imposed in the solver on each mode LMI (relative to the supply's unit weight).
+#: The re-verification demands :data:`synth.certify.VERIFY_TOLERANCE` (or the rounding bound)
+#: of every strict condition, relative to its norm (:func:`synth.certify.negative_definite`).
 MODE_MARGIN = 1e-7
+#: Solver normalisation and strictness of the link LMI: ``P ⪰ _LINK_P_FLOOR I`` (the link
+#: LMI is homogeneous in ``(P, W_z)`` only up to the supply's unit weight on ``z²``, so this is
+#: a floor, not a scale) and ``X ⪯ -_LINK_STRICT I``; the verification asks for
+#: ``VERIFY_TOLERANCE`` relative to each matrix's norm.
+_LINK_P_FLOOR, _LINK_STRICT = 1e-6, 1e-8
 #: Followers in one strongly connected block above which the dense eigendecomposition of its
 #: H (N² complex numbers, O(N³) time) is refused: 20 000 followers need 6.4 GB for V alone.
 SPECTRAL_LIMIT = 20000
@@ -158,7 +169,7 @@ def _link_problem():
            "two_alpha": cp.Parameter(nonneg=True), "pen": cp.Parameter(nonneg=True)}
     X = _link_lmi_expr(P, Wz, par["Mx"], par["tau2"], par["pen"], par["two_alpha"], 1.0, g2,
                        0.0)
-    cons = [P >> 1e-6 * np.eye(2), X << -1e-8 * np.eye(4)]
+    cons = [P >> _LINK_P_FLOOR * np.eye(2), X << -_LINK_STRICT * np.eye(4)]
     prob = cp.Problem(cp.Minimize(g2), cons)
     _LINK_PROBLEM["p"] = (prob, P, Wz, g2, par)
     return _LINK_PROBLEM["p"]
@@ -188,19 +199,43 @@ def certify_link(theta, lam, tau_M, alpha=0.0):
     return cert if ok else None
 
 
-def verify_link(cert):
-    """Re-assemble condition 1 from the certificate's numbers; ``(ok, margin)``."""
-    P = (cert.P + cert.P.T) / 2
-    if not (np.all(np.isfinite(P)) and np.isfinite(cert.Wz) and cert.Wz >= 0
-            and np.isfinite(cert.gamma) and cert.gamma > 0):
-        return False, None
-    pmin = np.linalg.eigvalsh(P)[0]
-    if pmin <= VERIFY_TOLERANCE * np.abs(P).max():
-        return False, None
+def link_scale(theta, lam, tau_M, alpha, P, Wz, gamma2, rho=1.0, beta=0.0):
+    """``Σ_t Π ||factor||_F`` of the products :func:`_link_lmi` assembles (the ``scale`` of
+    :func:`synth.certify.rounding_bound`)."""
+    Mx, Mz, _ = link_matrices(theta, lam)
+    normP = float(np.linalg.norm(P))
+    return (2 * normP * (float(np.linalg.norm(Mx)) + alpha) + abs(Wz) * (
+        tau_M**2 * float(np.linalg.norm(Mz)) ** 2 + (math.pi**2 / 4)) + abs(rho) + abs(gamma2)
+        + 2 * abs(beta))
+
+
+def link_checks(cert):
+    """The strict conditions of a link certificate (condition 1 of :mod:`synth.spectral`),
+    re-assembled from its numbers: ``P ≻ 0`` and the link LMI ``≺ 0``, each with the margin of
+    :func:`synth.certify.negative_definite`; ``W_z >= 0`` and ``γ > 0`` are scalars, decided
+    exactly (a failing one gives a refuted check)."""
+    P = np.asarray(cert.P, dtype=float)
+    if not (P.shape == (2, 2) and np.all(np.isfinite(P)) and np.isfinite(cert.Wz)
+            and cert.Wz >= 0 and np.isfinite(cert.gamma) and cert.gamma > 0):
+        return [negative_definite("link certificate (finite P, W_z >= 0, gamma > 0)",
+                                  np.array([[np.nan]]))]
+    P = (P + P.T) / 2
     X = _link_lmi(cert.theta, cert.lam, cert.tau_M, cert.alpha, P, cert.Wz, cert.gamma**2)
-    eig = np.linalg.eigvalsh((X + X.T) / 2)
-    margin = -eig[-1] / max(abs(eig[0]), abs(eig[-1]), 1e-300)
-    return bool(margin > VERIFY_TOLERANCE), float(margin)
+    return [positive_definite("link P positive definite", P),
+            negative_definite("link LMI", X, link_scale(cert.theta, cert.lam, cert.tau_M,
+                                                        cert.alpha, P, cert.Wz,
+                                                        cert.gamma**2))]
+
+
+def verify_link(cert):
+    """Re-assemble condition 1 from the certificate's numbers (:func:`link_checks`);
+    ``(ok, margin)``, the margin being the link LMI's relative margin (None when the data are
+    malformed or P is not positive definite)."""
+    checks = link_checks(cert)
+    out = verdict(checks)
+    if len(checks) < 2 or not checks[0].passed:
+        return False, None
+    return out.ok, float(checks[1].margin)
 
 
 # ------------------------------------------------------------------------------- a mode
@@ -314,6 +349,30 @@ class BlockCertificate:
     seconds: float = 0.0
     form: str = "modal"
     network: tuple | None = field(default=None, repr=False)
+    #: :class:`synth.certify.CertificateStatus` of the verdict (``status`` is its report text).
+    outcome: CertificateStatus = CertificateStatus.NOT_CERTIFIED
+
+
+def checks_outcome(check_list):
+    """``(outcome, margin, failed)`` of a list of :class:`synth.certify.Check`: the verdict of
+    :func:`synth.certify.verdict`, its smallest margin and the first refuted (else undecided)
+    condition's description, None when all passed."""
+    out = verdict(check_list)
+    return out.outcome, out.margin, (out.detail or None)
+
+
+def _finish(out, ok, checks):
+    """Record a block verification on its certificate: flag, outcome, margin and status."""
+    outcome = checks.get("outcome", CertificateStatus.CERTIFIED if ok
+                         else CertificateStatus.NOT_CERTIFIED)
+    out.checks, out.margin, out.certified, out.outcome = checks, checks.get("margin"), ok, outcome
+    if ok:
+        out.status = CertificateStatus.CERTIFIED.message()
+    elif outcome is CertificateStatus.MARGIN_BELOW_TOLERANCE:
+        out.status = outcome.message(checks["failed"])
+    else:
+        out.status = outcome.message(f"verification failed ({checks['failed']})")
+    return out
 
 
 def _bisect(ok, lo, hi, rel_tol, name, unit, progress):

@@ -79,7 +79,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .certify import VERIFY_TOLERANCE, lkf_matrix
+from .certify import (
+    EPS,
+    CertificateStatus,
+    Check,
+    lkf_matrix,
+    lkf_scale,
+    negative_definite,
+    verdict,
+)
 from .exceptions import InputError
 from .sampled import consensus_loop, link_weights
 
@@ -202,10 +210,28 @@ class _Verified:
     mu_pairs: dict = field(default_factory=dict)
     margins: list = field(default_factory=list)
     kappa: float = math.inf
+    outcome: CertificateStatus = CertificateStatus.NOT_CERTIFIED
 
 
-def verify_switching(sset, P, W, tau_M, alpha):
+def _refused(outcome, reason, **more):
+    return _Verified(False, reason, outcome=outcome, **more)
+
+
+def verify_switching(sset, P, W, tau_M, alpha, mu=None):
     """Re-verify a switching certificate in numpy, from the definitions.
+
+    Conditions (the theorem of the module docstring), each strict with a stated margin:
+
+    * ``P_p ≻ 0`` with condition number below :data:`CONDITION_LIMIT` (the margin that keeps
+      the rounding of every ``μ_pq`` below :data:`MU_ROUNDING`);
+    * every mode LMI ``≺ 0`` (:func:`synth.certify.lkf_matrix`), with the margin of
+      :func:`synth.certify.negative_definite`; ``W_{p,l} >= 0`` exactly (scalars);
+    * the jump bound: ``μ_pq`` is computed from the matrices and inflated by
+      :data:`MU_ROUNDING`, so ``J_pq^T P_q J_pq ⪯ μ_pq P_p`` and ``W_{q,l} <= μ_pq W_{p,l}``
+      hold in exact arithmetic; with ``mu`` (a claimed bound, e.g. the one a certificate
+      reports) each pair must also satisfy ``λ̃_pq (1 + m) <= mu`` with a margin ``m`` above
+      the rounding bound ``n ε cond(P_p)`` of ``λ̃_pq`` (the computed generalised eigenvalue or
+      weight ratio).
 
     Parameters
     ----------
@@ -215,38 +241,46 @@ def verify_switching(sset, P, W, tau_M, alpha):
     W : list of ndarray
         Wirtinger weights per mode (one per link, in the order of ``sset.links[p]``).
     tau_M, alpha : float
+    mu : float, optional
+        A claimed jump bound to check.
 
     Returns
     -------
     _Verified
-        ``ok``; ``mu`` and ``mu_pairs`` (``{(p, q): μ_pq}``) computed from the matrices and
-        inflated by :data:`MU_ROUNDING`; each mode's relative LMI margin; ``kappa``.
+        ``ok``; ``outcome`` (:class:`synth.certify.CertificateStatus`); ``mu`` and ``mu_pairs``
+        (``{(p, q): μ_pq}``) computed from the matrices and inflated by :data:`MU_ROUNDING`;
+        each mode's relative LMI margin; ``kappa``.
     """
-    margins, lo, hi = [], math.inf, 0.0
+    margins, lo, hi, checks = [], math.inf, 0.0, []
+    refused = CertificateStatus.NOT_CERTIFIED
+    if len(P) != len(sset.systems) or len(W) != len(sset.systems):
+        return _refused(refused, "one P and one W per mode are needed")
+    conditions = {}
     for p, (s, Pp, Wp) in enumerate(zip(sset.systems, P, W)):
         name = sset.names[p]
         Pp = np.asarray(Pp, dtype=float)
         Wp = np.asarray(Wp, dtype=float)
         if Pp.shape != (s.n, s.n) or Wp.shape != (s.p,):
-            return _Verified(False, f"{name}: matrices of the wrong shape")
+            return _refused(refused, f"{name}: matrices of the wrong shape")
         if not (np.all(np.isfinite(Pp)) and np.all(np.isfinite(Wp))):
-            return _Verified(False, f"{name}: non-finite values")
+            return _refused(refused, f"{name}: non-finite values")
         if np.any(Wp < 0):
-            return _Verified(False, f"{name}: a negative Wirtinger weight")
+            return _refused(refused, f"{name}: a negative Wirtinger weight")
         Pp = (Pp + Pp.T) / 2
         eig = np.linalg.eigvalsh(Pp)
         if eig[0] <= 0 or eig[-1] / eig[0] > CONDITION_LIMIT:
-            return _Verified(False, f"{name}: P is not positive definite with condition below "
-                                    f"{CONDITION_LIMIT:g}")
+            return _refused(refused, f"{name}: P is not positive definite with condition "
+                                     f"below {CONDITION_LIMIT:g}")
+        conditions[p] = eig[-1] / eig[0]
         lo, hi = min(lo, eig[0]), max(hi, eig[-1])
-        Phi = lkf_matrix(s, Pp, [np.array([[w]]) for w in Wp], tau_M, alpha, "wirtinger")
-        Phi = (Phi + Phi.T) / 2
-        ev = np.linalg.eigvalsh(Phi)
-        margin = -ev[-1] / max(abs(ev[0]), abs(ev[-1]), 1e-300)
-        margins.append(float(margin))
-        if not margin > VERIFY_TOLERANCE:
-            return _Verified(False, f"{name}: the mode LMI fails (relative margin {margin:.3g})",
-                             margins=margins)
+        Wl = [np.array([[w]]) for w in Wp]
+        Phi = lkf_matrix(s, Pp, Wl, tau_M, alpha, "wirtinger")
+        check = negative_definite(f"{name}: the mode LMI", Phi,
+                                  lkf_scale(s, Pp, Wl, tau_M, alpha, "wirtinger"))
+        margins.append(float(check.margin))
+        if not check.passed:
+            out = verdict([check])
+            return _refused(out.outcome, out.detail, margins=margins)
     pairs = {}
     for p, q in sset.pairs():
         Pp = (np.asarray(P[p], float) + np.asarray(P[p], float).T) / 2
@@ -262,11 +296,22 @@ def verify_switching(sset, P, W, tau_M, alpha):
                 if wq > 0:
                     value = max(value, wq / wp if wp > 0 else math.inf)
         pairs[(p, q)] = value * (1 + MU_ROUNDING)
-    mu = max(pairs.values())
-    if not math.isfinite(mu):
-        return _Verified(False, "a persisting link has weight 0 before a switching and > 0 "
-                                "after it", mu, pairs, margins)
-    return _Verified(True, "verified", mu, pairs, margins, hi / lo)
+        if mu is not None:
+            # λ̃ (1 + m) <= mu with m above the rounding of λ̃ (n ε cond(P_p); 4ε for a ratio)
+            tolerance = max(len(Pp) * EPS * conditions[p], 4 * EPS)
+            margin = mu / value - 1 if value > 0 else math.inf
+            checks.append(Check(f"jump {sset.names[p]} -> {sset.names[q]} (mu = {mu:.6g})",
+                                margin, tolerance))
+    worst = max(pairs.values())
+    if not math.isfinite(worst):
+        return _refused(refused, "a persisting link has weight 0 before a switching and > 0 "
+                                 "after it", mu=worst, mu_pairs=pairs, margins=margins)
+    if checks:
+        out = verdict(checks)
+        if not out.ok:
+            return _refused(out.outcome, out.detail, mu=worst, mu_pairs=pairs, margins=margins)
+    return _Verified(True, "verified", worst, pairs, margins, hi / lo,
+                     CertificateStatus.CERTIFIED)
 
 
 # ----------------------------------------------------------------------------- the solver
@@ -416,6 +461,8 @@ class SwitchingCertificate:
     certified : bool
         True when the modes share a verified certificate at some ``α > 0``.
     status : str
+        The report text, starting with ``outcome``'s value.
+    outcome : synth.certify.CertificateStatus
     names : list of str
         The graphs (modes).
     gains : dict
@@ -458,6 +505,7 @@ class SwitchingCertificate:
     names: list
     gains: dict
     tau_M: float
+    outcome: CertificateStatus | None = None
     alpha: float | None = None
     mu: float | None = None
     mu_pairs: dict = field(default_factory=dict)
@@ -475,6 +523,11 @@ class SwitchingCertificate:
     P: list = field(default_factory=list, repr=False)
     W: list = field(default_factory=list, repr=False)
     jumps: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        if self.outcome is None:
+            self.outcome = (CertificateStatus.CERTIFIED if self.certified
+                            else CertificateStatus.NOT_CERTIFIED)
 
     @property
     def dwell_threshold(self):

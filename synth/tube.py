@@ -48,7 +48,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .certify import certify, input_certificates
+from .certify import CertificateStatus, certify, input_certificates
 from .exceptions import InputError
 from .sampled import consensus_loop
 
@@ -76,6 +76,8 @@ class TubeCertificate:
     method : str
     margin : float or None
         The verified margin of the loop certificate.
+    outcome : synth.certify.CertificateStatus
+        Derived from ``certified`` when not given.
     """
 
     certified: bool
@@ -90,6 +92,12 @@ class TubeCertificate:
     alpha: float | None = None
     method: str = "wirtinger"
     margin: float | None = None
+    outcome: CertificateStatus | None = None
+
+    def __post_init__(self):
+        if self.outcome is None:
+            self.outcome = (CertificateStatus.CERTIFIED if self.certified
+                            else CertificateStatus.NOT_CERTIFIED)
 
     def describe(self):
         if self.certified:

@@ -27,6 +27,7 @@ from synth.attack import (
 )
 from synth.cli import main
 from synth.examples import load_example
+from synth.exceptions import InputError
 from synth.graph import Network
 from synth.netcert import certify_network
 from synth.sampled import consensus_loop, link_weights
@@ -157,8 +158,19 @@ def test_min_tau_needs_a_growing_pattern(default_loop):
     _, system = default_loop
     stable = Pattern(0.1, [np.array([0.0]) for _ in range(system.L)])
     assert growth_rate(system, stable) < 0
-    with pytest.raises(ValueError, match="does not grow"):
+    with pytest.raises(InputError, match="does not grow"):
         min_destabilising_tau(system, stable)
+
+
+def test_schedule_outside_the_bounds_is_refused():
+    """tau_M < 2 tau_m: the extra first sample at half the first gap would fall below tau_m;
+    bad input (exit 2), not an internal error."""
+    from synth.attack import pattern_schedule
+
+    pattern = Pattern(0.95, [np.array([0.5])])
+    assert pattern.admissible(0.8, 1.0)
+    with pytest.raises(InputError, match=r"leaves \(tau_m, tau_M\)"):
+        pattern_schedule(pattern, [(1, 0)], 5.0, 0.8, 1.0)
 
 
 def test_cli_attack_json_and_refuted_decay(capsys):

@@ -11,6 +11,7 @@ from synth import certify as certify_module
 from synth.certify import certify, decay_rate, max_tau_M, ultimate_bound
 from synth.cli import main
 from synth.examples import load_example
+from synth.exceptions import InputError
 from synth.graph import Network
 from synth.netcert import certify_network
 from synth.sampled import consensus_components, consensus_loop, lift, zoh_loop
@@ -81,16 +82,19 @@ def test_decomposition_needs_block_triangular_structure():
 
 
 def test_verification_rejects_tampered_solutions():
+    """The solver's own values go through the same re-verification as a stored certificate
+    (every method's tampering matrix: tests/synth/test_tamper.py)."""
     system = zoh_loop(A_BENCH, B_BENCH, K_BENCH)
     built = certify_module._built(system, "wirtinger", False, 32)
     certify_module._set(built, 1.0, 0.0, 0.0)
     status, _ = certify_module._solve(built)
     assert status == "optimal"
-    ok, margin, _ = certify_module._verify(system, built, 1.0, 0.0, 0.0)
-    assert ok and margin > 0
+    check = certify_module._verify(system, built, 1.0, 0.0, 0.0)
+    assert check.ok and check.margin > 0
     built["x"].value = -built["x"].value  # P negative definite now
-    ok, _, _ = certify_module._verify(system, built, 1.0, 0.0, 0.0)
-    assert not ok
+    check = certify_module._verify(system, built, 1.0, 0.0, 0.0)
+    assert not check.ok and check.outcome is certify_module.CertificateStatus.NOT_CERTIFIED
+    assert "positive semidefinite fails" in check.detail  # W = -W: refuted first
 
 
 def test_every_method_builds_a_dpp_problem():
@@ -263,15 +267,20 @@ def test_ultimate_bound_dominates_simulation():
 
 
 def test_bad_input():
+    """Bad input is an InputError (exit status 2 on the command line; a ValueError too)."""
     system = zoh_loop(A_BENCH, B_BENCH, K_BENCH)
-    with pytest.raises(ValueError, match="unknown method 'nope'"):
+    with pytest.raises(InputError, match="unknown method 'nope'"):
         certify(system, 0.5, method="nope")
-    with pytest.raises(ValueError, match="tau_M must be finite and > 0"):
+    with pytest.raises(InputError, match="tau_M must be finite and > 0"):
         certify(system, -1.0)
-    with pytest.raises(ValueError, match="need 0 <= tau_m < tau_M"):
+    with pytest.raises(InputError, match="need 0 <= tau_m < tau_M"):
         certify(system, 0.5, tau_m=0.6)
-    with pytest.raises(ValueError, match="method 'clock' needs a single clock"):
+    with pytest.raises(InputError, match="method 'clock' needs a single clock"):
         certify(consensus_loop(load_example("thesis-sec-4.7"), 5, 0.4, 1), 0.1, method="clock")
+    with pytest.raises(InputError, match="input certificate is implemented for the jensen"):
+        certify(system, 0.5, method="looped", with_input=True)
+    with pytest.raises(InputError, match="unknown structure 'nope'"):
+        consensus_loop(load_example("thesis-sec-4.7"), 5, 0.4, 1, structure="nope")
 
 
 def test_cli_certify(capsys):

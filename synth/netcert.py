@@ -683,31 +683,16 @@ def _evaluate(network, theta, lam, cbar, tau_M, tau_m, method, best):
     return _beats(network, theta, lam, cbar, tau_M, tau_m, method, best), abscissa, limit
 
 
-def _evaluate_args(args):
+def _evaluate_task(context, args):
+    """One candidate of :func:`tune` as a campaign task (:class:`synth.campaign.Engine`)."""
     return _evaluate(*args)
 
 
 _UNSET = object()
 
 
-def _pool(jobs):
-    """A pool of ``jobs`` worker processes (None for one job).
-
-    The workers come from a fork server (a fresh single-threaded process), not from forking
-    this one: a fork taken while the solver's or BLAS's threads hold locks deadlocks the child
-    (measured: the workers of a plain fork hung after the first solve).
-    """
-    if jobs <= 1:
-        return None
-    import multiprocessing
-    from concurrent.futures import ProcessPoolExecutor
-
-    return ProcessPoolExecutor(max_workers=jobs,
-                               mp_context=multiprocessing.get_context("forkserver"))
-
-
 def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
-         time_limit=None, progress=None, max_tau=False, jobs=1):
+         time_limit=None, progress=None, max_tau=False, jobs=1, scheduler=None):
     """Search (θ, λ, c̄) maximising the certified decay rate at ``τ_M`` (module docstring).
 
     Parameters
@@ -721,8 +706,14 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
         one-process search does (whose evaluations of the neighbours before that one see the
         same best rate).  Neighbours evaluated beyond it are discarded, so the result, the
         list of evaluated candidates and the budget count do not depend on ``jobs``.  The
-        workers start from a fork server, so a script calling ``tune(..., jobs > 1)`` needs
-        the usual ``if __name__ == "__main__":`` guard of :mod:`multiprocessing`.
+        candidates are the tasks of a campaign engine (:class:`synth.campaign.Engine`): with
+        ``jobs > 1`` a local Dask cluster of fresh worker processes (spawned, not forked: a
+        fork taken while the solver's or BLAS's threads hold locks deadlocks the child), so a
+        script calling ``tune(..., jobs > 1)`` needs the usual ``if __name__ == "__main__":``
+        guard of :mod:`multiprocessing`.
+    scheduler : str, optional
+        Evaluate the candidates on the Dask scheduler at this address instead (default
+        ``$DASK_SCHEDULER_ADDRESS`` when set); the result does not depend on it either.
     budget : int
         Number of gain triples that need an LMI.  Candidates that :func:`screen` rules out
         (continuous-time loop not Hurwitz, or synchronous periodic sampling unstable at a
@@ -808,7 +799,10 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
 
     best = score(point)
     step = [0.5, 0.5, 0.5]
-    pool = _pool(jobs)
+    from .campaign import Engine
+
+    engine = Engine(jobs, scheduler)
+    parallel = engine.dask is not None
     try:
         while max(step) > 0.05:
             if spent():
@@ -825,7 +819,7 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
                     if not (k == 1 and cand[1] > math.log(0.9)):
                         cands.append(cand)
             speculative = {}
-            if pool is not None:  # evaluate the step's new neighbours at once (see ``jobs``)
+            if parallel:  # evaluate the step's new neighbours at once (see ``jobs``)
                 fresh, seen = [], set()
                 for cand in cands:
                     key = key_of(cand)
@@ -834,10 +828,11 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
                         fresh.append(cand)
                 args = [(network, *gains_of(c), tau_M, tau_m, method, state["best"])
                         for c in fresh]
-                for cand, answer in zip(fresh, pool.map(_evaluate_args, args)):
+                answers = engine.map(_evaluate_task, None, args, name="synth tune")
+                for cand, answer in zip(fresh, answers):
                     speculative[key_of(cand)] = answer
             for cand in cands:
-                if spent() or (pool is None and out_of_time()):
+                if spent() or (not parallel and out_of_time()):
                     break
                 val = score(cand, speculative.get(key_of(cand), _UNSET))
                 if val > best:
@@ -846,8 +841,7 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
             if not improved:
                 step = [s / 2 for s in step]
     finally:
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
+        engine.close()
     if best < 0:
         raise CertificateError(f"tune: none of the {len(evaluated)} gain triples tried could be "
                                f"certified at tau_M = {tau_M:g} s ({attempts()} needed an LMI, "

@@ -214,8 +214,25 @@ def _prepare(directory, campaign, n_tasks, resume):
     return {}
 
 
-def _call(function, context, params):
-    return function(context, params)
+def _call_chunk(name, function, context, chunk):
+    """Run a chunk of ``(key, params)`` tasks on a worker: ``[(key, row), ...]``; a task that
+    raises fails the chunk with a :class:`CampaignError` naming its key (see
+    :func:`_guarded`)."""
+    return [(key, _guarded(name, key, function, context, params)) for key, params in chunk]
+
+
+#: Tasks per Dask task at most.  A run of the default example takes ~30 ms and Dask's
+#: scheduling and transfer cost per task is a few ms, so single runs would lose ~10-20 %;
+#: chunks keep that under a few percent while leaving every worker enough chunks
+#: (:data:`CHUNKS_PER_WORKER`) to balance the load and to lose little when one dies.
+CHUNK_LIMIT = 16
+#: Chunks per worker the tasks are split into at least (when there are enough tasks).
+CHUNKS_PER_WORKER = 8
+
+
+def _chunks(tasks, workers):
+    size = max(1, min(CHUNK_LIMIT, len(tasks) // max(1, CHUNKS_PER_WORKER * workers)))
+    return [tasks[i:i + size] for i in range(0, len(tasks), size)]
 
 
 def _connect(address):
@@ -288,25 +305,23 @@ class _DaskEngine:
         client = self.client
         [shared] = client.scatter([context], broadcast=True, hash=False)   # one future
         token = f"{name.replace(' ', '-')}-{time.time_ns()}"
-        by_future, futures = {}, []
+        workers = sum(client.nthreads().values()) or 1
+        futures = []
         try:
-            for key, params in tasks:
-                # no retries of a task that raises (the runs are deterministic); a task lost
+            for chunk in _chunks(list(tasks), workers):
+                # no retries of a task that raises (the runs are deterministic); a chunk lost
                 # with its worker is rescheduled by the scheduler, up to its allowed-failures
-                fut = client.submit(_call, function, shared, params, key=f"{token}-{key}",
-                                    pure=False)
-                by_future[fut.key] = key
+                fut = client.submit(_call_chunk, name, function, shared, chunk,
+                                    key=f"{token}-{chunk[0][0]}", pure=False)
                 futures.append(fut)
             for fut in as_completed(futures, loop=client.loop):
-                key = by_future[fut.key]
                 try:
-                    row = fut.result()
+                    rows = fut.result()
                 except (SynthError, FutureCancelledError):
                     raise
-                except Exception as exc:   # the task raised: the batch fails with its key
-                    raise CampaignError(f"{name}: task {key}: {type(exc).__name__}: "
-                                        f"{exc}") from exc
-                yield key, row
+                except Exception as exc:   # lost beyond its retries (KilledWorker), say
+                    raise CampaignError(f"{name}: {type(exc).__name__}: {exc}") from exc
+                yield from rows
         finally:
             for fut in futures:
                 fut.release()

@@ -135,6 +135,20 @@ def test_a_task_error_names_its_key(tmp_path):
         run_campaign(DEMO, raise_at_3, CONTEXT, TASKS, jobs=1, directory=tmp_path / "a")
     with pytest.raises(CampaignError, match="task 3: ZeroDivisionError"):
         run_campaign(DEMO, raise_at_3, CONTEXT, TASKS, jobs=2, directory=tmp_path / "b")
+    # in chunks of several tasks (200 tasks on 2 workers: chunks of 12), still task 3
+    many = [(k, {"k": k}) for k in range(200)]
+    with pytest.raises(CampaignError, match="demo: task 3: ZeroDivisionError"):
+        run_campaign(DEMO, raise_at_3, CONTEXT, many, jobs=2, directory=tmp_path / "c")
+
+
+def test_chunks_cover_every_task_once():
+    from synth.campaign import CHUNK_LIMIT, _chunks
+
+    for n, workers in ((1, 2), (24, 2), (1000, 2), (10000, 2), (37, 3)):
+        chunks = _chunks(list(range(n)), workers)
+        assert [k for chunk in chunks for k in chunk] == list(range(n))
+        assert max(map(len, chunks)) <= CHUNK_LIMIT
+        assert len(chunks) >= min(n, 8 * workers)
 
 
 def _digest(folder):

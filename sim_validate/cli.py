@@ -72,7 +72,9 @@ from pathlib import Path
 from synth import __version__
 from synth.cliutil import (
     Parser,
+    add_campaign_options,
     add_quiet,
+    campaign_folder,
     finite_float,
     nonnegative_int,
     positive_float,
@@ -145,16 +147,7 @@ def get_parser():
     val.add_argument("--v0", type=_finite, default=0.0, help="leader velocity (m = 1)")
     val.add_argument("--tolerance", type=_positive, default=1e-3,
                      help="pass when final error <= tolerance x max error (default 1e-3)")
-    val.add_argument("--jobs", type=_count, default=None, help="worker processes of the local "
-                     "Dask cluster (default: all cores; 1: in this process, no cluster)")
-    val.add_argument("--scheduler", metavar="ADDRESS", default=None,
-                     help="run on the Dask scheduler at ADDRESS instead of a local cluster "
-                     "(default: $DASK_SCHEDULER_ADDRESS when set)")
-    val.add_argument("--out", metavar="DIR", default=None,
-                     help="stream one row per run to DIR/rows.csv as runs finish, then write "
-                     "DIR/results.csv (sorted), report.json and the summary figure")
-    val.add_argument("--resume", metavar="DIR", default=None,
-                     help="continue the validation in DIR (its finished runs are kept)")
+    add_campaign_options(val, "runs", "report.json and the summary figure (summary.png, .svg)")
     val.add_argument("--no-bound", action="store_true",
                      help="skip the Theorem 24 region and the (2.23) check")
     val.add_argument("--no-certificate", action="store_true",
@@ -767,7 +760,7 @@ def _cmd_validate(args, out):
     sampling = _validate_sampling(args, graphs)
     tau_m, tau_M = sampling.tau_m, sampling.tau_M
     gains = Gains(args.theta, args.lam, args.cbar)
-    directory = _campaign_folder(args)
+    directory = campaign_folder(args, "validation")
     probe_scheduler(args.scheduler)   # refused in seconds, before the certificate's work
     certificate = {"evaluated": False, "reason": "--no-certificate"}
     if not args.no_certificate:
@@ -824,14 +817,6 @@ def _cmd_validate(args, out):
     failed = (report.passed != report.runs or certificate.get("decay_consistent") is False
               or bool(bound_check and bound_check["violations"]))
     return EXIT_FAILED if failed else 0
-
-
-def _campaign_folder(args):
-    """The folder ``--out`` or ``--resume`` names (None without either; not both)."""
-    if args.out is not None and args.resume is not None:
-        raise InputError("give --out DIR for a new validation or --resume DIR to continue "
-                         "one, not both")
-    return args.resume if args.resume is not None else args.out
 
 
 def _cmd_validate_switching(args, graphs, out):

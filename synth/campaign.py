@@ -44,7 +44,8 @@ from pathlib import Path
 from .exceptions import InputError, SynthError
 from .fileio import atomic_write_text, dumps_json
 
-__all__ = ["Column", "Campaign", "Engine", "run_campaign", "read_rows", "probe_scheduler",
+__all__ = ["Column", "Campaign", "Engine", "run_campaign", "read_rows", "prepare_folder",
+           "probe_scheduler",
            "SCHEDULER_ENV", "CONNECT_TIMEOUT", "HOST_GRACE", "CampaignError"]
 
 #: The environment variable naming a Dask scheduler to connect to (Dask's own convention).
@@ -180,30 +181,46 @@ def read_rows(directory, campaign):
     return rows
 
 
-def _prepare(directory, campaign, n_tasks, resume):
-    """Create or check the folder; return the rows already done."""
+def _difference(found, wanted):
+    """The first field in which two manifests differ (for ``parameters``: which keys), or
+    None."""
+    for field in ("campaign", "key", "columns", "parameters", "tasks"):
+        if found.get(field) != wanted[field]:
+            if field == "parameters" and isinstance(found.get(field), dict):
+                differ = sorted(k for k in set(found[field]) | set(wanted[field])
+                                if found[field].get(k) != wanted[field].get(k))
+                return "parameters " + ", ".join(differ)
+            return field
+    return None
+
+
+def prepare_folder(directory, campaign, n_tasks, resume, what="campaign"):
+    """Create a campaign's folder with its manifest, or check the one to resume.
+
+    Returns the rows already done (``{key: row}``; empty for a new folder).  Refused with an
+    :class:`~synth.exceptions.InputError`, and nothing changed: a new folder that is not
+    empty, a resume folder without a manifest (``what`` names it in the message) or with
+    another campaign's.
+    """
+    import json
+
     directory = Path(directory)
     manifest_path = directory / "manifest.json"
     wanted = campaign.manifest(n_tasks)
     if resume:
-        if not manifest_path.exists():
-            raise InputError(f"--resume {directory}: no campaign there (no manifest.json)")
+        if not manifest_path.is_file():
+            raise InputError(f"--resume {directory}: no {what} there (no manifest.json)")
         try:
-            import json
-
             found = json.loads(manifest_path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
             raise InputError(f"{manifest_path}: unreadable ({exc})") from None
-        for field in ("campaign", "key", "columns", "parameters", "tasks"):
-            if found.get(field) != wanted[field]:
-                detail = field
-                if field == "parameters" and isinstance(found.get(field), dict):
-                    differ = sorted(k for k in set(found[field]) | set(wanted[field])
-                                    if found[field].get(k) != wanted[field].get(k))
-                    detail = "parameters " + ", ".join(differ)
-                raise InputError(f"--resume {directory}: a different campaign ({detail} "
-                                 "differ); nothing was changed")
+        differ = _difference(found if isinstance(found, dict) else {}, wanted)
+        if differ is not None:
+            raise InputError(f"--resume {directory}: a different campaign ({differ} differ); "
+                             "nothing was changed")
         return read_rows(directory, campaign)
+    if directory.exists() and not directory.is_dir():
+        raise InputError(f"{directory}: not a folder")
     if directory.exists() and any(directory.iterdir()):
         raise InputError(f"{directory}: not empty; give an empty or new folder, or --resume it")
     try:
@@ -379,7 +396,8 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
     keys = [k for k, _ in tasks]
     if len(set(keys)) != len(keys):
         raise InputError(f"{campaign.name}: duplicate task keys")
-    done = _prepare(directory, campaign, len(tasks), resume) if directory is not None else {}
+    done = (prepare_folder(directory, campaign, len(tasks), resume) if directory is not None
+            else {})
     stray = set(done) - set(keys)
     if stray:
         raise InputError(f"--resume {directory}: rows for keys this campaign does not have "

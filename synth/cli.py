@@ -9,6 +9,9 @@
     (``synth examples`` lists them).
 ``synth certify GRAPH --theta T --lambda L --cbar C``, ``synth tune GRAPH``
     The certificate engine (:mod:`synth.netcert`) on given gains, and its tuner.
+``synth sweep [GRAPH] [--theta GRID] [--lambda GRID] [--cbar GRID] [--tau-M GRID] [--out DIR]``
+    The certificate engine on a grid, beside the synchronous periodic limit, with a stability
+    map (:mod:`synth.sweep`; campaigns of :mod:`synth.campaign`: ``--jobs``, ``--resume``).
 ``synth examples [NAME]``
     List the embedded examples, or print one as a graph file.
 
@@ -27,7 +30,10 @@ import sys
 from . import __version__
 from .cliutil import (
     Parser,
+    add_campaign_options,
+    add_engine_options,
     add_quiet,
+    campaign_folder,
     finite_float,
     nonnegative_int,
     positive_float,
@@ -203,9 +209,7 @@ def get_parser():
                       help="smallest sampling interval (default: the example's own, else 0)")
     tune.add_argument("--method", default="auto", choices=NETWORK_METHODS,
                       help="certificate method (default auto, as synth certify)")
-    tune.add_argument("--jobs", type=_positive_int, default=None, metavar="N",
-                      help="worker processes evaluating candidates (default: all cores); the "
-                      "result does not depend on N")
+    add_engine_options(tune, "candidates")
     tune.add_argument("--budget", type=_positive_int, default=24,
                       help="gain triples to evaluate (default 24)")
     tune.add_argument("--time-limit", type=_positive_float, default=None, metavar="S",
@@ -214,6 +218,52 @@ def get_parser():
     tune.add_argument("--json", action="store_true")
     add_quiet(tune)
     tune.set_defaults(handler=_cmd_tune)
+
+    sweep = sub.add_parser("sweep", help="certificates on a grid of (theta, lambda, cbar, tau_M) "
+                           "and a stability map",
+                           description="Certify every point of a grid over any of theta, "
+                           "lambda, cbar and tau_M, beside the synchronous periodic limit of its "
+                           "gains (optionally the largest certified tau_M, the attack bound and "
+                           "a batch of simulated runs).  GRID: a value, a list 1,2,3 or a range "
+                           "LO:HI:N (LO:HI:Nlog for log spacing); an axis not given takes the "
+                           "example's or scenario's value.  With --out: the table (results.csv), "
+                           "sweep.json and the stability map (PNG and SVG).  Exit 0 when some "
+                           "point is certified and no simulation contradicts a certificate, "
+                           "else 3.")
+    sweep.add_argument("graph", metavar="GRAPH", nargs="?", default=None,
+                       help="graph file, embedded example or scenario file (default "
+                       "thesis-fig-2.3)")
+    for flag, dest in (("--theta", "theta"), ("--lambda", "lam"), ("--cbar", "cbar"),
+                       ("--tau-M", "tau_M")):
+        sweep.add_argument(flag, dest=dest, default=None, metavar="GRID",
+                           help=f"values of {flag[2:]} (default: the target's own)")
+    sweep.add_argument("--tau-m", dest="tau_m", type=_finite_float, default=None,
+                       help="smallest sampling interval (default: the example's own, else 0)")
+    sweep.add_argument("--x", default=None, choices=("theta", "lambda", "cbar", "tau_M"),
+                       help="horizontal axis of the map (default: the first swept axis)")
+    sweep.add_argument("--y", default=None, choices=("theta", "lambda", "cbar", "tau_M"),
+                       help="vertical axis of the map (default: the second swept axis)")
+    sweep.add_argument("--method", default="auto", choices=NETWORK_METHODS,
+                       help="certificate method (default auto, as synth certify)")
+    sweep.add_argument("--no-screen", action="store_true",
+                       help="solve the LMIs even where tau_M reaches the periodic limit (where "
+                       "no certificate can exist)")
+    sweep.add_argument("--max-tau-M", action="store_true",
+                       help="also the largest certified tau_M of every gain triple")
+    sweep.add_argument("--attack", action="store_true",
+                       help="also the attack bound of every gain triple (synth certify "
+                       "--max-tau-M --attack; minutes per triple)")
+    sweep.add_argument("--validate", type=_positive_int, default=None, metavar="RUNS",
+                       help="simulate RUNS seeded asynchronous runs at every point")
+    sweep.add_argument("--seed", type=nonnegative_int, default=0, metavar="N",
+                       help="seed of the simulated runs (the same at every point; default 0)")
+    add_campaign_options(sweep, "points", "sweep.json, the per-gain table gains/results.csv "
+                         "and the stability map (stability-map.png, .svg); without --out "
+                         "nothing is written")
+    sweep.add_argument("--json", action="store_true",
+                       help="print the summary and every row as one JSON object")
+    add_quiet(sweep)
+    sweep.set_defaults(handler=_cmd_sweep)
 
     examples = sub.add_parser("examples", help="list the embedded examples, or print one")
     examples.add_argument("name", nargs="?", help="print this example as a graph file")
@@ -689,15 +739,17 @@ def _format_tune(t, sampling):
 
 
 def _cmd_tune(args, out):
+    from .campaign import probe_scheduler
     from .netcert import tune
     from .progress import progress_for
 
     network, graphs = _one_graph(args.graph)
     sampling = _sampling(args, graphs)
+    probe_scheduler(args.scheduler)
     with progress_for(args, "synth tune", total=args.budget, unit="candidate") as progress:
         result = tune(network, sampling.tau_M, sampling.tau_m, args.method, args.budget,
                       time_limit=args.time_limit, progress=progress,
-                      jobs=args.jobs or os.cpu_count() or 1)
+                      jobs=args.jobs or os.cpu_count() or 1, scheduler=args.scheduler)
     if progress.enabled:
         print(f"synth tune: {result.seconds:.1f} s", file=sys.stderr)
     if args.json:
@@ -707,6 +759,36 @@ def _cmd_tune(args, out):
     else:
         out.write(_format_tune(result, sampling) + "\n")
     return 0
+
+
+def _cmd_sweep(args, out):
+    """``synth sweep`` (:mod:`synth.sweep`): every input checked before any work or file."""
+    import time
+
+    from .campaign import probe_scheduler
+    from .progress import progress_for
+    from .sweep import format_sweep, resolve_target, run_sweep, sweep_spec
+
+    directory = campaign_folder(args, "sweep")
+    grids = {"theta": args.theta, "lambda": args.lam, "cbar": args.cbar, "tau_M": args.tau_M}
+    spec = sweep_spec(resolve_target(args.graph), grids, tau_m=args.tau_m, method=args.method,
+                      screen=not args.no_screen, max_tau=args.max_tau_M, attack=args.attack,
+                      runs=args.validate or 0, seed=args.seed, x=args.x, y=args.y)
+    probe_scheduler(args.scheduler)   # refused in seconds, before any work
+    start = time.perf_counter()
+    with progress_for(args, "synth sweep", total=spec.n_tasks, unit="task") as progress:
+        result = run_sweep(spec, jobs=args.jobs or os.cpu_count() or 1,
+                           scheduler=args.scheduler, directory=directory,
+                           resume=args.resume is not None, progress=progress)
+        on_terminal = progress.enabled
+    if on_terminal:  # wall-clock time is in no result: stderr, on a terminal only
+        print(f"synth sweep: {spec.n_points} points in {time.perf_counter() - start:.1f} s",
+              file=sys.stderr)
+    if args.json:
+        out.write(dumps_json(result.as_dict(points=True)) + "\n")
+    else:
+        out.write(format_sweep(result, directory) + "\n")
+    return result.exit_status()
 
 
 def _cmd_examples(args, out):

@@ -10,7 +10,8 @@ import sys
 
 from .exceptions import EXIT_INPUT, EXIT_NO_CERTIFICATE, SynthError
 
-__all__ = ["Parser", "finite_float", "positive_float", "positive_int", "nonnegative_int",
+__all__ = ["Parser", "add_engine_options", "add_campaign_options", "campaign_folder",
+           "finite_float", "positive_float", "positive_int", "nonnegative_int",
            "run_main", "Terminated", "EXIT_SIGINT", "EXIT_SIGTERM", "add_quiet"]
 
 #: Exit statuses after SIGINT and SIGTERM (128 + the signal number, as a shell reports them).
@@ -32,6 +33,41 @@ def add_quiet(parser):
     """Add ``--quiet`` (no progress line on a terminal) to a sub-command's parser."""
     parser.add_argument("--quiet", "-q", action="store_true",
                         help="draw no progress line on stderr (drawn only on a terminal anyway)")
+
+
+def add_engine_options(parser, what="tasks"):
+    """Add ``--jobs N`` and ``--scheduler ADDRESS``: where a campaign's tasks run
+    (:class:`synth.campaign.Engine`)."""
+    parser.add_argument("--jobs", type=positive_int, default=None, metavar="N",
+                        help=f"worker processes of the local Dask cluster running the {what} "
+                        "(default: all cores; 1: in this process, no cluster); the results do "
+                        "not depend on N")
+    parser.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                        help=f"run the {what} on the Dask scheduler at ADDRESS instead "
+                        "(default: $DASK_SCHEDULER_ADDRESS when set)")
+
+
+def add_campaign_options(parser, what, writes):
+    """:func:`add_engine_options` plus ``--out DIR`` / ``--resume DIR`` (see
+    :func:`campaign_folder`); ``writes`` says what lands in DIR besides the rows."""
+    add_engine_options(parser, what)
+    parser.add_argument("--out", metavar="DIR", default=None,
+                        help=f"a new or empty folder: one row per task streams to "
+                        f"DIR/rows.csv as the {what} finish, then DIR/results.csv (sorted), "
+                        f"{writes}")
+    parser.add_argument("--resume", metavar="DIR", default=None,
+                        help="continue the campaign in DIR with the same options (its rows "
+                        "are kept)")
+
+
+def campaign_folder(args, what):
+    """The folder ``--out`` or ``--resume`` names (None without either; not both)."""
+    if args.out is not None and args.resume is not None:
+        from .exceptions import InputError
+
+        raise InputError(f"give --out DIR for a new {what} or --resume DIR to continue one, "
+                         "not both")
+    return args.resume if args.resume is not None else args.out
 
 
 class Parser(argparse.ArgumentParser):

@@ -200,7 +200,10 @@ def _ticks(axis, values, log):
 
 def _draw_failures(ax, rows, x, y):
     contra = [r for r in rows if r["validation_passed"] is False]
-    plain = [r for r in rows if r["failed_runs"] and r["validation_passed"] is not False]
+    # a certified point whose runs decay at least as fast as certified is not a failure even
+    # if a slow run did not reach 1e-3 of its peak within the capped duration
+    plain = [r for r in rows if r["failed_runs"] and r["validation_passed"] is not False
+             and not (r["certified"] and r["validation_passed"])]
     if plain:
         ax.scatter([r[x] for r in plain], [r[y] for r in plain], marker="x", s=28,
                    c="#d62728", linewidths=1.4, zorder=5)

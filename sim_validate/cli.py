@@ -740,10 +740,28 @@ def _validate_sampling(args, graphs):
 
 
 def _cmd_validate(args, out):
-    from synth.campaign import probe_scheduler
+    from synth.campaign import Engine, probe_scheduler
     from synth.examples import resolve_graphs
 
     from .model import Gains
+
+    graphs = [g for spec in args.graph for g in resolve_graphs(spec)]
+    if len(graphs) != 1:
+        return _cmd_validate_switching(args, graphs, out)
+    network = graphs[0][0]
+    network.check_spanning_tree()
+    sampling = _validate_sampling(args, graphs)
+    gains = Gains(args.theta, args.lam, args.cbar)
+    directory = campaign_folder(args, "validation")
+    probe_scheduler(args.scheduler)   # refused in seconds, before the certificate's work
+    jobs = min(args.jobs or os.cpu_count() or 1, args.runs)
+    # the engine (a local cluster starting in the background) is opened first, so that its
+    # start-up overlaps the certificate and the Theorem 24 region
+    with Engine(jobs, args.scheduler) as engine:
+        return _validate_on(engine, args, network, gains, sampling, directory, out)
+
+
+def _validate_on(engine, args, network, gains, sampling, directory, out):
     from .validate import (
         DECAY_RTOL,
         certificate_summary,
@@ -752,16 +770,7 @@ def _cmd_validate(args, out):
         validate,
     )
 
-    graphs = [g for spec in args.graph for g in resolve_graphs(spec)]
-    if len(graphs) != 1:
-        return _cmd_validate_switching(args, graphs, out)
-    network = graphs[0][0]
-    network.check_spanning_tree()
-    sampling = _validate_sampling(args, graphs)
     tau_m, tau_M = sampling.tau_m, sampling.tau_M
-    gains = Gains(args.theta, args.lam, args.cbar)
-    directory = campaign_folder(args, "validation")
-    probe_scheduler(args.scheduler)   # refused in seconds, before the certificate's work
     certificate = {"evaluated": False, "reason": "--no-certificate"}
     if not args.no_certificate:
         certificate = {"evaluated": True, **certificate_summary(
@@ -776,8 +785,7 @@ def _cmd_validate(args, out):
                           leader_v0=args.v0, tolerance=args.tolerance, jobs=args.jobs,
                           bound=bound, progress=progress,
                           cascade_depth=certificate.get("cascade_depth", 1),
-                          scheduler=args.scheduler, directory=directory,
-                          resume=args.resume is not None)
+                          directory=directory, resume=args.resume is not None, engine=engine)
         timing_on_terminal = progress.enabled
     if timing_on_terminal:  # wall-clock time is in no result: stderr, on a terminal only
         print(f"sim-validate validate: {report.runs} runs in {report.seconds:.1f} s on "

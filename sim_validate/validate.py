@@ -200,7 +200,8 @@ def validation_campaign(template, runs):
 
 def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_dt=0.05, seed=0,
              leader_v0=0.0, leader_input=None, tolerance=1e-3, jobs=None, progress=None,
-             bound=None, cascade_depth=1, scheduler=None, directory=None, resume=False):
+             bound=None, cascade_depth=1, scheduler=None, directory=None, resume=False,
+             engine=None):
     """Simulate ``runs`` seeded runs and collect convergence statistics.
 
     Parameters
@@ -228,6 +229,8 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
         Stream the rows there (:mod:`synth.campaign`).
     resume : bool
         Continue the validation in ``directory`` (its runs on disk are not simulated again).
+    engine : synth.campaign.Engine, optional
+        An open engine to run on (``jobs`` and ``scheduler`` are then not used).
     progress : synth.progress.Progress or None
         Advanced by one per finished run (None or False: no progress line).
     bound : dict, optional
@@ -258,7 +261,7 @@ def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_d
     start = time.perf_counter()
     rows = run_campaign(validation_campaign(template, runs), run_one, template,
                         [(k, {"run": k}) for k in range(runs)], jobs=jobs, scheduler=scheduler,
-                        directory=directory, resume=resume, progress=progress)
+                        directory=directory, resume=resume, progress=progress, engine=engine)
     seconds = time.perf_counter() - start
     results = list(rows.values())
     passed = sum(r["passed"] for r in results)

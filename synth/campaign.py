@@ -240,9 +240,10 @@ def _call_chunk(name, function, context, chunk):
 
 #: Tasks per Dask task at most.  A run of the default example takes ~30 ms and Dask's
 #: scheduling and transfer cost per task is a few ms, so single runs would lose ~10-20 %;
-#: chunks keep that under a few percent while leaving every worker enough chunks
-#: (:data:`CHUNKS_PER_WORKER`) to balance the load and to lose little when one dies.
-CHUNK_LIMIT = 16
+#: chunks of 8 keep that near 2 % while a worker idles at most one short chunk (~0.2 s) at
+#: the end, and every worker gets enough chunks (:data:`CHUNKS_PER_WORKER`) to balance the
+#: load and to lose little when one dies.
+CHUNK_LIMIT = 8
 #: Chunks per worker the tasks are split into at least (when there are enough tasks).
 CHUNKS_PER_WORKER = 8
 
@@ -284,34 +285,42 @@ class _DaskEngine:
 
     def __init__(self, jobs, scheduler):
         self.host = None
-        self.client = None
+        self._client = None
         if scheduler:
-            self.client = _connect(scheduler)
+            self._client = _connect(scheduler)
             return
         import subprocess
         import tempfile
 
         from .campaign_cluster import die_with_parent
 
+        # the host starts now and is connected to at first use, so that its start-up (about
+        # 1 s) overlaps whatever the caller does meanwhile
         self._log = tempfile.TemporaryFile()
-        try:
-            self.host = subprocess.Popen(
-                [sys.executable, "-m", "synth.campaign_cluster", str(jobs)],
-                stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log,
-                start_new_session=True, preexec_fn=die_with_parent)
-            address = self.host.stdout.readline().decode().strip()
-            if not address:
-                self.host.wait(HOST_GRACE)
-                self._log.seek(0)
-                last = (self._log.read().decode(errors="replace").strip().splitlines()
-                        or ["no message"])[-1]
-                raise CampaignError(f"the local Dask cluster did not start: {last}")
-            from distributed import Client
+        self.host = subprocess.Popen(
+            [sys.executable, "-m", "synth.campaign_cluster", str(jobs)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log,
+            start_new_session=True, preexec_fn=die_with_parent)
 
-            self.client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
-        except BaseException:
-            self.close()
-            raise
+    @property
+    def client(self):
+        """The Dask client (connecting to the local cluster's host when first asked)."""
+        if self._client is None:
+            try:
+                address = self.host.stdout.readline().decode().strip()
+                if not address:
+                    self.host.wait(HOST_GRACE)
+                    self._log.seek(0)
+                    last = (self._log.read().decode(errors="replace").strip().splitlines()
+                            or ["no message"])[-1]
+                    raise CampaignError(f"the local Dask cluster did not start: {last}")
+                from distributed import Client
+
+                self._client = Client(address, timeout=CONNECT_TIMEOUT, set_as_default=False)
+            except BaseException:
+                self.close()
+                raise
+        return self._client
 
     def run(self, name, function, context, tasks):
         """Submit the tasks and yield ``(key, row)`` as they complete (see :class:`Engine`).
@@ -346,8 +355,9 @@ class _DaskEngine:
 
     def close(self):
         try:
-            if self.client is not None:
-                self.client.close()
+            if self._client is not None:
+                self._client.close()
+                self._client = None
         finally:
             if self.host is not None:
                 try:

@@ -495,8 +495,8 @@ def _cmd_certify(args, out):
 
 
 def _certify_lifted_network(args, network, sampling, formation, progress):
-    """``--method lifted`` on a graph (:func:`synth.lifted.certify_network_lifted`)."""
-    from .lifted import certify_network_lifted
+    """``--method lifted`` on a graph (:func:`synth.netcert.certify_network_lifted`)."""
+    from .netcert import certify_network_lifted
 
     for flag, value in (("--delta0", args.delta0), ("--no-decompose", args.no_decompose or None)):
         if value is not None:

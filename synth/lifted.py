@@ -69,7 +69,7 @@ from .certify import (
 from .exceptions import InputError
 
 __all__ = ["lifted_data", "certify_lifted", "verify_lifted", "lifted_verification",
-           "max_tau_lifted", "certify_network_lifted", "CELLS"]
+           "max_tau_lifted", "CELLS"]
 
 #: Cells of the grid of ``[τ_m, τ_M]`` (graded: finer towards τ_M, where the decrease of the
 #: worst interval vanishes at the limit; measured on the standard benchmark: 256 cells certify
@@ -367,72 +367,3 @@ def max_tau_lifted(system, tau_m=0.0, hi=None, rel_tol=1e-4, cells=CELLS, progre
         else:
             hi = mid
     return lo, best
-
-
-def certify_network_lifted(network, theta, lam, cbar, tau_M, tau_m=0.0, max_tau=False,
-                           progress=None):
-    """The lifted certificate of an acyclic network's loop, block by block.
-
-    The loop splits into single-clock blocks (:func:`synth.sampled.link_components`: each
-    observer link, then each follower with its self-link), each certified by
-    :func:`certify_lifted`; identical blocks (the same matrices, compared by bytes) share one
-    certificate.  A cascade of blocks that are each uniformly exponentially stable for every
-    admissible sampling sequence is itself uniformly exponentially stable (variation of
-    constants: each block's inputs are earlier blocks' states, entering its flow), so the loop
-    is certified when every block is; the certified decay rate is the smallest block rate, up
-    to the polynomial factor of chains of blocks with equal rates.
-
-    Returns
-    -------
-    synth.netcert.NetworkCertificate
-        ``method = "lifted"``; ``components`` lists every block with its verdict, margin and
-        (with ``max_tau``) its largest certified ``τ_M``.
-
-    Raises
-    ------
-    InputError
-        When the follower graph has a cycle (its blocks would have several clocks).
-    """
-    from .netcert import NetworkCertificate, _depth
-    from .sampled import consensus_loop, link_components
-
-    system = consensus_loop(network, theta, lam, cbar, structure="full")
-    blocks = link_components(network, system)
-    if blocks is None:
-        raise InputError(f"{network.name}: --method lifted needs an acyclic follower graph "
-                         "(a cycle joins several sampling clocks in one block)")
-    start = time.perf_counter()
-    done, rows, certificates = {}, [], []
-    for k, blk in enumerate(blocks):
-        key = (blk.A.tobytes(), blk.G.tobytes(), blk.E.tobytes(), blk.F.tobytes())
-        if key not in done:
-            if progress is not None:
-                progress.update(1, status=f"block {k + 1}/{len(blocks)}")
-            c = certify_lifted(blk, tau_M, tau_m)
-            best = max_tau_lifted(blk, tau_m, hi=tau_M)[0] if max_tau else None
-            done[key] = (c, best, k)
-        c, best, first = done[key]
-        row = {"name": blk.name, "method": "lifted", "states": blk.n, "clocks": blk.L,
-               "certified": c.certified, "margin": c.margin, "status": c.status,
-               "decay_rate": c.values.get("decay_rate") if c.certified else None,
-               "same_as": first}
-        if max_tau:
-            row["tau_M_max"] = best
-        rows.append(row)
-        certificates.append(c)
-    certified = all(r["certified"] for r in rows)
-    out = NetworkCertificate(
-        certified, "lifted", {"theta": theta, "lambda": lam, "cbar": cbar}, tau_M, tau_m,
-        min(r["margin"] for r in rows) if certified else None, time.perf_counter() - start,
-        True, rows, status="certified" if certified else next(
-            r["status"] for r in rows if not r["certified"]),
-        cascade_depth=2 * _depth(network),
-        outcome=CertificateStatus.CERTIFIED if certified else next(
-            c.outcome for c in certificates if not c.certified),
-        certificates=certificates, request={"method": "lifted"})
-    if certified:
-        out.decay_rate = min(r["decay_rate"] for r in rows)
-    if max_tau:
-        values = [r["tau_M_max"] for r in rows]
-        out.tau_M_max = None if any(v is None for v in values) else min(values)
-    return out

@@ -232,7 +232,7 @@ def test_cli_certify_bracket(capsys):
 def test_lifted_network_certificate_is_below_the_attack(destabilising, default_loop):
     """--method lifted on the default example (acyclic: one clock per block): at least the
     issue's 0.15 s (measured 0.1598 s), and below the smallest destabilising τ_M found."""
-    from synth.lifted import certify_network_lifted
+    from synth.netcert import certify_network_lifted
 
     net, system = default_loop
     cert = certify_network_lifted(net, *DEFAULT, 0.1, 0.01, max_tau=True)
@@ -247,7 +247,7 @@ def test_lifted_network_certificate_is_below_the_attack(destabilising, default_l
 def test_lifted_refuses_a_cyclic_graph(capsys):
     ring = Network.from_edges(3, [(1, 2), (2, 3), (3, 1)], [1], name="ring")
     from synth.exceptions import InputError
-    from synth.lifted import certify_network_lifted
+    from synth.netcert import certify_network_lifted
     from synth.sampled import link_components
 
     assert link_components(ring, consensus_loop(ring, 8, 0.8, 1, structure="full")) is None

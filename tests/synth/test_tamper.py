@@ -235,8 +235,8 @@ def _network():
 
 @_builder("lifted-network")
 def _lifted_network():
-    from synth.lifted import certify_lifted, certify_network_lifted
-    from synth.netcert import verify_network
+    from synth.lifted import certify_lifted
+    from synth.netcert import certify_network_lifted, verify_network
     from synth.sampled import consensus_loop, link_components
 
     # leader -> 1 -> 2 with weight 0.5: the two followers' blocks differ, the two links' agree

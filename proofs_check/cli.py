@@ -152,9 +152,9 @@ def _verdicts(args, checks):
                              f"({exc.strerror or exc})") from None
         print(f"proofs-check: verdicts written to {path}", file=sys.stderr)
         if not args.write_verdicts:
-            from synth.guarantees import _read_table
+            from synth.guarantees import forget_table
 
-            _read_table.cache_clear()
+            forget_table()
     return verdicts, stale_verdicts(verdicts)
 
 

@@ -80,7 +80,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .campaign import Campaign, Column, prepare_folder, run_campaign
+from .campaign import Campaign, Column, Engine, prepare_folder, run_campaign
 from .exceptions import InputError
 
 __all__ = ["AXES", "AXIS_OPTIONS", "AxisSpec", "parse_axis", "Target",
@@ -568,7 +568,7 @@ def _distinct_blocks(network):
     return blocks
 
 
-def network_periodic_limit(network, theta, lam, cbar, rel_tol=PERIODIC_RTOL):
+def network_periodic_limit(network, theta, lam, cbar, rel_tol=PERIODIC_RTOL, blocks=None):
     """The synchronous periodic limit of the whole network: the first period ``h*`` at which
     synchronous periodic sampling of every link is unstable, to a relative ``rel_tol``.
 
@@ -579,6 +579,8 @@ def network_periodic_limit(network, theta, lam, cbar, rel_tol=PERIODIC_RTOL):
     finds the first unstable period (the horizon grows tenfold while none is, up to 1000 s;
     it shrinks while the first grid point already is); passes of 50 periods between the last
     stable and the first unstable period then shrink the bracket below ``rel_tol · h*``.
+
+    ``blocks`` (optional) are the network's :func:`_distinct_blocks`, when the caller has them.
 
     Returns
     -------
@@ -602,7 +604,7 @@ def network_periodic_limit(network, theta, lam, cbar, rel_tol=PERIODIC_RTOL):
     """
     from .splitloop import first_unstable_period
 
-    blocks = _distinct_blocks(network)
+    blocks = _distinct_blocks(network) if blocks is None else blocks
 
     def first(periods):
         found = math.inf
@@ -635,10 +637,10 @@ def network_periodic_limit(network, theta, lam, cbar, rel_tol=PERIODIC_RTOL):
     return float(h1)
 
 
-def _abscissa(network, theta, lam, cbar):
+def _abscissa(blocks, theta, lam, cbar):
     from .splitloop import continuous_abscissa
 
-    return max(continuous_abscissa(b, theta, lam, cbar) for b in _distinct_blocks(network))
+    return max(continuous_abscissa(b, theta, lam, cbar) for b in blocks)
 
 
 # --------------------------------------------------------------------------------- the tasks
@@ -650,9 +652,10 @@ def evaluate_gains(context, params):
     """
     network = context["network"]
     theta, lam, cbar = params["theta"], params["lambda"], params["cbar"]
+    blocks = _distinct_blocks(network)   # once for both
     row = {"gains": params["gains"], "theta": theta, "lambda": lam, "cbar": cbar,
-           "abscissa": _abscissa(network, theta, lam, cbar),
-           "periodic_limit": network_periodic_limit(network, theta, lam, cbar)}
+           "abscissa": _abscissa(blocks, theta, lam, cbar),
+           "periodic_limit": network_periodic_limit(network, theta, lam, cbar, blocks=blocks)}
     if context["max_tau"]:
         from .netcert import certify_network
 
@@ -864,22 +867,25 @@ def run_sweep(spec, jobs=1, scheduler=None, directory=None, resume=False, progre
                "start": min(spec.axes["tau_M"].values)}
     tasks = [(k, {"gains": k, "theta": t, "lambda": lam, "cbar": c})
              for k, (t, lam, c) in enumerate(triples)]
-    if progress is not None:
-        progress.describe("synth sweep: gains")
-    gains = run_campaign(gain_campaign, evaluate_gains, context, tasks,
-                         jobs=min(jobs, len(tasks)) if expensive else 1,
-                         scheduler=scheduler if expensive else None,
-                         directory=None if directory is None else Path(directory) / GAINS_FOLDER,
-                         resume=gains_resume, progress=progress)
-    context = {"network": spec.network, "tau_m": spec.tau_m, "method": spec.method,
-               "screen": spec.screen, "runs": spec.runs, "seed": spec.seed, "gains": gains}
-    tasks = [(p, {"point": p, "gains": k, "theta": t, "lambda": lam, "cbar": c, "tau_M": tau})
-             for p, k, t, lam, c, tau in spec.points()]
-    if progress is not None:
-        progress.describe("synth sweep: points")
-    points = run_campaign(point_campaign, evaluate_point, context, tasks,
-                          jobs=min(jobs, len(tasks)), scheduler=scheduler, directory=directory,
-                          resume=directory is not None, progress=progress)
+    points_tasks = [(p, {"point": p, "gains": k, "theta": t, "lambda": lam, "cbar": c,
+                         "tau_M": tau}) for p, k, t, lam, c, tau in spec.points()]
+    # one engine for both campaigns: a local cluster starts once (in the background while the
+    # cheap triple phase runs here), not once per campaign
+    with Engine(min(jobs, len(points_tasks)), scheduler) as engine:
+        if progress is not None:
+            progress.describe("synth sweep: gains")
+        gains = run_campaign(gain_campaign, evaluate_gains, context, tasks,
+                             engine=engine if expensive else Engine(1),
+                             directory=None if directory is None
+                             else Path(directory) / GAINS_FOLDER,
+                             resume=gains_resume, progress=progress)
+        context = {"network": spec.network, "tau_m": spec.tau_m, "method": spec.method,
+                   "screen": spec.screen, "runs": spec.runs, "seed": spec.seed, "gains": gains}
+        if progress is not None:
+            progress.describe("synth sweep: points")
+        points = run_campaign(point_campaign, evaluate_point, context, points_tasks,
+                              engine=engine, directory=directory,
+                              resume=directory is not None, progress=progress)
     result = SweepResult(spec, gains, points)
     if directory is not None:
         if progress is not None:

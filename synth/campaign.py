@@ -45,6 +45,7 @@ from .exceptions import InputError, SynthError
 from .fileio import atomic_write_text, dumps_json
 
 __all__ = ["Column", "Campaign", "Engine", "run_campaign", "read_rows", "prepare_folder",
+           "one_blas_thread",
            "probe_scheduler",
            "SCHEDULER_ENV", "CONNECT_TIMEOUT", "HOST_GRACE", "CampaignError"]
 
@@ -235,7 +236,22 @@ def _call_chunk(name, function, context, chunk):
     """Run a chunk of ``(key, params)`` tasks on a worker: ``[(key, row), ...]``; a task that
     raises fails the chunk with a :class:`CampaignError` naming its key (see
     :func:`_guarded`)."""
-    return [(key, _guarded(name, key, function, context, params)) for key, params in chunk]
+    with one_blas_thread():
+        return [(key, _guarded(name, key, function, context, params)) for key, params in chunk]
+
+
+def one_blas_thread():
+    """Every task runs with one BLAS/OpenMP thread, in this process and on any worker.
+
+    A matrix product split over several threads can round differently from a single-threaded
+    one, so results would depend on where a task ran (Dask's local workers get one thread from
+    their environment; this process and the workers of a user's cluster may have many).  One
+    thread everywhere makes a seeded campaign's rows the same bytes whatever the engine, on any
+    machine; the tasks are parallel across workers instead.
+    """
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1)
 
 
 #: Tasks per Dask task at most.  A run of the default example takes ~30 ms and Dask's
@@ -501,8 +517,9 @@ class Engine:
         :class:`CampaignError` naming its key (a :class:`~synth.exceptions.SynthError` passes
         through as it is)."""
         if self.dask is None:
-            for key, params in tasks:
-                yield key, _guarded(name, key, function, context, params)
+            with one_blas_thread():
+                for key, params in tasks:
+                    yield key, _guarded(name, key, function, context, params)
             return
         yield from self.dask.run(name, function, context, tasks)
 

@@ -798,13 +798,16 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
             progress.update(1, status=state.get("label", "none certified yet"))
         return value
 
-    best = score(point)
-    step = [0.5, 0.5, 0.5]
-    from .campaign import Engine
+    from .campaign import Engine, one_blas_thread
 
-    engine = Engine(jobs, scheduler)
-    parallel = engine.dask is not None
+    # candidates evaluated here run with one BLAS thread, as on the workers: the same
+    # arithmetic whatever ``jobs`` (see synth.campaign.one_blas_thread)
+    limit, engine = one_blas_thread(), None
     try:
+        best = score(point)
+        step = [0.5, 0.5, 0.5]
+        engine = Engine(jobs, scheduler)
+        parallel = engine.dask is not None
         while max(step) > 0.05:
             if spent():
                 state["stopped"] = "budget"
@@ -842,7 +845,9 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
             if not improved:
                 step = [s / 2 for s in step]
     finally:
-        engine.close()
+        if engine is not None:
+            engine.close()
+        limit.unregister()
     if best < 0:
         raise CertificateError(f"tune: none of the {len(evaluated)} gain triples tried could be "
                                f"certified at tau_M = {tau_M:g} s ({attempts()} needed an LMI, "

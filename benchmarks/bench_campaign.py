@@ -13,7 +13,10 @@ region (``--no-certificate --no-bound``: only the runs are timed), measured in t
 3. **10 000 runs** on 2 workers, rows streamed to a folder, with the parent's peak resident
    memory (``ru_maxrss``: the parent holds rows, never trajectories).  Target ≤ 8 min.
 
-Run: python benchmarks/bench_campaign.py [--runs 1000] [--big 10000] [--repeat 1]
+The three commands of 1 and 2 run in turn, ``--repeat`` rounds; the ratios are taken within
+each round and their medians printed.
+
+Run: python benchmarks/bench_campaign.py [--runs 1000] [--big 10000] [--repeat 3]
 """
 
 import argparse
@@ -60,39 +63,45 @@ def _command():
     return [exe] if exe else [sys.executable, "-m", "sim_validate.cli"]
 
 
-def _timed(argv, repeat):
-    """Median wall seconds of ``repeat`` runs of ``argv`` (a whole process) and its stdout."""
-    times, out = [], ""
-    for _ in range(repeat):
-        start = time.perf_counter()
-        proc = subprocess.run(argv, capture_output=True, text=True, check=False)
-        times.append(time.perf_counter() - start)
-        if proc.returncode not in (0, 3):
-            raise SystemExit(f"{' '.join(argv[:4])}...: exit {proc.returncode}: "
-                             f"{proc.stderr[-500:]}")
-        out = proc.stdout
-    return statistics.median(times), out
+def _timed(argv):
+    """Wall seconds of one run of ``argv`` (a whole process) and its stdout."""
+    start = time.perf_counter()
+    proc = subprocess.run(argv, capture_output=True, text=True, check=False)
+    seconds = time.perf_counter() - start
+    if proc.returncode not in (0, 3):
+        raise SystemExit(f"{' '.join(argv[:4])}...: exit {proc.returncode}: "
+                         f"{proc.stderr[-500:]}")
+    return seconds, proc.stdout
 
 
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--runs", type=int, default=1000)
     parser.add_argument("--big", type=int, default=10000)
-    parser.add_argument("--repeat", type=int, default=1)
+    parser.add_argument("--repeat", type=int, default=3)
     args = parser.parse_args()
     cmd = _command()
     with tempfile.TemporaryDirectory() as tmp:
         pool_script = Path(tmp) / "pool.py"
         pool_script.write_text(POOL)
-        pool, _ = _timed([sys.executable, str(pool_script), str(args.runs)], args.repeat)
-        dask2, out2 = _timed([*cmd, *ARGS, "--runs", str(args.runs), "--jobs", "2"],
-                             args.repeat)
-        one, out1 = _timed([*cmd, *ARGS, "--runs", str(args.runs), "--jobs", "1"], args.repeat)
-        same = json.loads(out1) == json.loads(out2)
-        print(f"{args.runs} runs: process pool of 2: {pool:.1f} s; Dask, 2 workers: "
-              f"{dask2:.1f} s (ratio {dask2 / pool:.3f}, target <= 1.10); in-process "
-              f"(--jobs 1): {one:.1f} s (speed-up 1 -> 2 workers {one / dask2:.2f}x, target "
-              f">= 1.7); same report: {same}")
+        # the three commands in turn, ``repeat`` rounds: each ratio is taken within a round
+        # and its median quoted, so that a drift of the machine's speed cancels
+        pool, dask2, one, reports = [], [], [], []
+        for _ in range(args.repeat):
+            pool.append(_timed([sys.executable, str(pool_script), str(args.runs)])[0])
+            seconds, out2 = _timed([*cmd, *ARGS, "--runs", str(args.runs), "--jobs", "2"])
+            dask2.append(seconds)
+            seconds, out1 = _timed([*cmd, *ARGS, "--runs", str(args.runs), "--jobs", "1"])
+            one.append(seconds)
+            reports.append(json.loads(out1) == json.loads(out2))
+        median = statistics.median
+        overhead = median(d / p for d, p in zip(dask2, pool))
+        speedup = median(o / d for o, d in zip(one, dask2))
+        print(f"{args.runs} runs, medians of {args.repeat} rounds: process pool of 2: "
+              f"{median(pool):.1f} s; Dask, 2 workers: {median(dask2):.1f} s (ratio "
+              f"{overhead:.3f}, target <= 1.10); in-process (--jobs 1): {median(one):.1f} s "
+              f"(speed-up 1 -> 2 workers {speedup:.2f}x, target >= 1.7); same report: "
+              f"{all(reports)}")
         if args.big:
             folder = Path(tmp) / "big"
             probe = ("import resource, subprocess, sys, time; s = time.perf_counter(); "

@@ -757,7 +757,7 @@ def _cmd_validate(args, out):
     jobs = min(args.jobs or os.cpu_count() or 1, args.runs)
     # the engine (a local cluster starting in the background) is opened first, so that its
     # start-up overlaps the certificate and the Theorem 24 region
-    with Engine(jobs, args.scheduler) as engine:
+    with Engine(jobs, args.scheduler, preload=("sim_validate.validate",)) as engine:
         return _validate_on(engine, args, network, gains, sampling, directory, out)
 
 

@@ -254,19 +254,30 @@ def one_blas_thread():
     return threadpool_limits(limits=1)
 
 
-#: Tasks per Dask task at most.  A run of the default example takes ~30 ms and Dask's
-#: scheduling and transfer cost per task is a few ms, so single runs would lose ~10-20 %;
-#: chunks of 8 keep that near 2 % while a worker idles at most one short chunk (~0.2 s) at
-#: the end, and every worker gets enough chunks (:data:`CHUNKS_PER_WORKER`) to balance the
-#: load and to lose little when one dies.
-CHUNK_LIMIT = 8
-#: Chunks per worker the tasks are split into at least (when there are enough tasks).
-CHUNKS_PER_WORKER = 8
+#: Tasks per Dask task at most.  A run of the default example takes ~30 ms and each Dask
+#: task costs a few ms of CPU in this process, the scheduler and the worker, so single runs
+#: would lose ~10-20 %; on 1000 runs on 2 workers, chunks of at most 16 were 2 % faster than
+#: chunks of at most 8 (``benchmarks/bench_campaign.py``), and a chunk lost with its worker
+#: costs ~0.5 s.
+CHUNK_LIMIT = 16
+#: The remaining tasks are split into chunks of ``remaining // (CHUNK_SHARE * workers)``.
+CHUNK_SHARE = 2
 
 
 def _chunks(tasks, workers):
-    size = max(1, min(CHUNK_LIMIT, len(tasks) // max(1, CHUNKS_PER_WORKER * workers)))
-    return [tasks[i:i + size] for i in range(0, len(tasks), size)]
+    """Consecutive chunks of ``tasks``, each of ``remaining // (CHUNK_SHARE * workers)`` tasks,
+    between 1 and :data:`CHUNK_LIMIT` (guided self-scheduling, Polychronopoulos & Kuck 1987).
+
+    The chunks shrink towards the end, where the last ones hold single tasks: Dask hands
+    them out in order, so a worker that finishes early idles for one task at most, not for a
+    whole chunk (~0.5 s for the default example's chunks of 16).
+    """
+    chunks, start, share = [], 0, max(1, CHUNK_SHARE * workers)
+    while start < len(tasks):
+        size = max(1, min(CHUNK_LIMIT, (len(tasks) - start) // share))
+        chunks.append(tasks[start:start + size])
+        start += size
+    return chunks
 
 
 def _connect(address):
@@ -299,7 +310,7 @@ class _DaskEngine:
     cluster and exits (it is killed after :data:`HOST_GRACE` seconds otherwise).
     """
 
-    def __init__(self, jobs, scheduler):
+    def __init__(self, jobs, scheduler, preload=()):
         self.host = None
         self._client = None
         if scheduler:
@@ -314,7 +325,7 @@ class _DaskEngine:
         # 1 s) overlaps whatever the caller does meanwhile
         self._log = tempfile.TemporaryFile()
         self.host = subprocess.Popen(
-            [sys.executable, "-m", "synth.campaign_cluster", str(jobs)],
+            [sys.executable, "-m", "synth.campaign_cluster", str(jobs), *preload],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=self._log,
             start_new_session=True, preexec_fn=die_with_parent)
 
@@ -445,7 +456,8 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
     own = engine is None and bool(todo)
     try:
         if todo:
-            engine = Engine(jobs, scheduler) if own else engine
+            engine = (Engine(jobs, scheduler, preload=(function.__module__,)) if own
+                      else engine)
             results = engine.run(campaign.name, function, context, todo)
             for finished, (key, row) in enumerate(results, start=1):
                 _record(campaign, key, row, rows, stream)
@@ -494,11 +506,17 @@ class Engine:
     ``$DASK_SCHEDULER_ADDRESS``) connects to an existing one.  One engine serves several
     batches (``synth tune`` evaluates its candidates step by step on one cluster); use it as
     a context manager so that what it started is stopped.
+
+    ``preload`` names the modules of the tasks' functions: a local cluster's workers start
+    with them imported (they are forked from a server that imported them while the cluster
+    started, :mod:`synth.campaign_cluster`), so that the first tasks do not wait for the
+    imports.  A given scheduler's workers import them at their first task, as usual.
     """
 
-    def __init__(self, jobs=1, scheduler=None):
+    def __init__(self, jobs=1, scheduler=None, preload=()):
         scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
-        self.dask = None if (jobs == 1 and not scheduler) else _DaskEngine(jobs, scheduler)
+        self.dask = (None if (jobs == 1 and not scheduler)
+                     else _DaskEngine(jobs, scheduler, tuple(preload)))
 
     def __enter__(self):
         return self

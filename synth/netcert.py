@@ -806,7 +806,7 @@ def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
     try:
         best = score(point)
         step = [0.5, 0.5, 0.5]
-        engine = Engine(jobs, scheduler)
+        engine = Engine(jobs, scheduler, preload=(__name__,))
         parallel = engine.dask is not None
         while max(step) > 0.05:
             if spent():

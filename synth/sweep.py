@@ -871,7 +871,7 @@ def run_sweep(spec, jobs=1, scheduler=None, directory=None, resume=False, progre
                          "tau_M": tau}) for p, k, t, lam, c, tau in spec.points()]
     # one engine for both campaigns: a local cluster starts once (in the background while the
     # cheap triple phase runs here), not once per campaign
-    with Engine(min(jobs, len(points_tasks)), scheduler) as engine:
+    with Engine(min(jobs, len(points_tasks)), scheduler, preload=(__name__,)) as engine:
         if progress is not None:
             progress.describe("synth sweep: gains")
         gains = run_campaign(gain_campaign, evaluate_gains, context, tasks,

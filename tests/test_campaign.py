@@ -147,8 +147,41 @@ def test_chunks_cover_every_task_once():
     for n, workers in ((1, 2), (24, 2), (1000, 2), (10000, 2), (37, 3)):
         chunks = _chunks(list(range(n)), workers)
         assert [k for chunk in chunks for k in chunk] == list(range(n))
-        assert max(map(len, chunks)) <= CHUNK_LIMIT
-        assert len(chunks) >= min(n, 8 * workers)
+        sizes = [len(chunk) for chunk in chunks]
+        assert max(sizes) <= CHUNK_LIMIT
+        assert sizes == sorted(sizes, reverse=True)      # guided: shrinking
+        assert sizes[-workers:] == [1] * min(n, workers)  # the tail is single tasks
+    sizes = [len(chunk) for chunk in _chunks(list(range(1000)), 2)]
+    # 1000 tasks on 2 workers: chunks of remaining // 4, capped at 16: 16 while 64 or more
+    # remain (59 of them, 944 tasks), then 56 // 4 = 14, 42 // 4 = 10, ...
+    assert sizes[:61] == [16] * 59 + [14, 10] and sizes[-1] == 1 and len(sizes) == 74
+
+
+def worker_state(context, params):
+    """What a task sees of its worker: the preloaded module, Dask's profiler, its parent."""
+    import dask
+    import psutil
+
+    return {"preloaded": context in sys.modules,
+            "profiler": dask.config.get("distributed.worker.profile.enabled"),
+            "parent": " ".join(psutil.Process(os.getppid()).cmdline())}
+
+
+def test_local_workers_are_forked_with_the_tasks_modules_and_run_lean():
+    from synth.campaign import Engine
+
+    # a module no task imports: present on the workers only when preloaded (a trivially
+    # true check would also hold without the preload; the second engine shows it does not)
+    module = "colorsys"
+    assert module not in sys.modules
+    with Engine(2, preload=(module,)) as engine:
+        seen = engine.map(worker_state, module, [{}] * 8)
+    assert all(s["preloaded"] for s in seen)
+    assert all("multiprocessing.forkserver" in s["parent"] for s in seen)
+    assert not any(s["profiler"] for s in seen)      # synth.campaign_cluster.LEAN
+    with Engine(2) as engine:
+        seen = engine.map(worker_state, module, [{}] * 8)
+    assert not any(s["preloaded"] for s in seen)
 
 
 def _digest(folder):

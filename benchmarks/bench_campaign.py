@@ -4,10 +4,11 @@ Every figure is a whole process, ``sim-validate validate`` on the default exampl
 (13, 1.2, 1), τ_M = 0.1 s, τ_m = 0.01 s, 20 s runs, without the certificate and the Theorem 24
 region (``--no-certificate --no-bound``: only the runs are timed), measured in the same call:
 
-1. **Overhead**: 1000 runs on a local cluster of 2 workers against the peer — the same runs
-   (:func:`sim_validate.validate.run_one`) on a ``multiprocessing`` pool of 2 processes
-   (``fork``, ``imap_unordered``, chunks of 8), what ``validate`` used before the campaign
-   layer.  Target: Dask ≤ 1.10 × the pool.
+1. **Overhead**: 1000 runs on a local cluster of 2 workers against the peer — the same
+   command with its engine replaced by a ``multiprocessing`` pool of 2 processes (``fork``,
+   ``imap_unordered``, chunks of 8), what ``validate`` used before the campaign layer.
+   Target: Dask ≤ 1.10 × the pool.  The bare runs on such a pool, without the command
+   (imports, arguments, report), are printed as a second reference.
 2. **Speed-up** from 1 worker (in-process: ``--jobs 1``) to 2 on the same 1000 runs.  Target
    ≥ 1.7×.
 3. **10 000 runs** on 2 workers, rows streamed to a folder, with the parent's peak resident
@@ -33,7 +34,37 @@ ROOT = Path(__file__).resolve().parents[1]
 ARGS = ["validate", "thesis-fig-2.3", "--theta", "13", "--lambda", "1.2", "--cbar", "1",
         "--tau-M", "0.1", "--tau-m", "0.01", "--no-certificate", "--no-bound", "--json"]
 
-#: The process-pool peer, as a script run in its own process (the figures are whole processes).
+#: The peer: the same ``sim-validate validate`` command, its campaign engine replaced by a
+#: ``multiprocessing`` pool of forked processes (what ``validate`` used before the campaign
+#: layer), so that the ratio is the engine's overhead, everything else (imports, arguments,
+#: report) being equal.  Run as a script in its own process (the figures are whole processes).
+POOL_ENGINE = """
+import multiprocessing, sys
+import synth.campaign
+
+class PoolEngine:
+    def __init__(self, jobs=1, scheduler=None, preload=()):
+        self.jobs, self.dask = jobs, None
+    def __enter__(self):
+        return self
+    def __exit__(self, *exc):
+        pass
+    def run(self, name, function, context, tasks):
+        global TASK
+        TASK = (function, context)
+        with multiprocessing.get_context("fork").Pool(self.jobs) as pool:
+            yield from pool.imap_unordered(one, list(tasks), chunksize=8)
+
+def one(task):
+    return task[0], TASK[0](TASK[1], task[1])
+
+if __name__ == "__main__":
+    synth.campaign.Engine = PoolEngine
+    from sim_validate.cli import main
+    sys.exit(main(sys.argv[1:]))
+"""
+
+#: A second reference: the bare runs on such a pool, without the command around them.
 POOL = """
 import multiprocessing, sys, time
 from synth.examples import load_example
@@ -82,26 +113,31 @@ def main():
     args = parser.parse_args()
     cmd = _command()
     with tempfile.TemporaryDirectory() as tmp:
-        pool_script = Path(tmp) / "pool.py"
+        pool_script, engine_script = Path(tmp) / "pool.py", Path(tmp) / "pool_engine.py"
         pool_script.write_text(POOL)
-        # the three commands in turn, ``repeat`` rounds: each ratio is taken within a round
-        # and its median quoted, so that a drift of the machine's speed cancels
-        pool, dask2, one, reports = [], [], [], []
+        engine_script.write_text(POOL_ENGINE)
+        runs = ["--runs", str(args.runs)]
+        # the commands in turn, ``repeat`` rounds: each ratio is taken within a round and its
+        # median quoted, so that a drift of the machine's speed cancels
+        rounds = []
         for _ in range(args.repeat):
-            pool.append(_timed([sys.executable, str(pool_script), str(args.runs)])[0])
-            seconds, out2 = _timed([*cmd, *ARGS, "--runs", str(args.runs), "--jobs", "2"])
-            dask2.append(seconds)
-            seconds, out1 = _timed([*cmd, *ARGS, "--runs", str(args.runs), "--jobs", "1"])
-            one.append(seconds)
-            reports.append(json.loads(out1) == json.loads(out2))
+            peer, out_peer = _timed([sys.executable, str(engine_script), *ARGS, *runs,
+                                     "--jobs", "2"])
+            bare = _timed([sys.executable, str(pool_script), str(args.runs)])[0]
+            dask2, out2 = _timed([*cmd, *ARGS, *runs, "--jobs", "2"])
+            one, out1 = _timed([*cmd, *ARGS, *runs, "--jobs", "1"])
+            same = json.loads(out1) == json.loads(out2) == json.loads(out_peer)
+            rounds.append((peer, bare, dask2, one, same))
+        peer, bare, dask2, one, same = zip(*rounds)
         median = statistics.median
-        overhead = median(d / p for d, p in zip(dask2, pool))
-        speedup = median(o / d for o, d in zip(one, dask2))
-        print(f"{args.runs} runs, medians of {args.repeat} rounds: process pool of 2: "
-              f"{median(pool):.1f} s; Dask, 2 workers: {median(dask2):.1f} s (ratio "
-              f"{overhead:.3f}, target <= 1.10); in-process (--jobs 1): {median(one):.1f} s "
-              f"(speed-up 1 -> 2 workers {speedup:.2f}x, target >= 1.7); same report: "
-              f"{all(reports)}")
+        print(f"{args.runs} runs, medians of {args.repeat} rounds: validate on a process pool "
+              f"of 2: {median(peer):.1f} s; on Dask, 2 workers: {median(dask2):.1f} s (ratio "
+              f"{median(d / p for d, p in zip(dask2, peer)):.3f}, target <= 1.10); the bare "
+              f"runs on a pool of 2: {median(bare):.1f} s (Dask / bare "
+              f"{median(d / b for d, b in zip(dask2, bare)):.3f}); in-process (--jobs 1): "
+              f"{median(one):.1f} s (speed-up 1 -> 2 workers "
+              f"{median(o / d for o, d in zip(one, dask2)):.2f}x, target >= 1.7); same "
+              f"report on the three engines: {all(same)}")
         if args.big:
             folder = Path(tmp) / "big"
             probe = ("import resource, subprocess, sys, time; s = time.perf_counter(); "

@@ -28,7 +28,7 @@ from synth.exceptions import EXIT_INPUT, InputError
 from synth.fileio import dumps_json
 from synth.progress import progress_for
 
-from .registry import REFUTED, VERIFIED
+from .registration import REFUTED, VERIFIED
 
 __all__ = ["get_parser", "main", "summarize", "explained"]
 

@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .registry import REFUTED, VERIFIED, CheckResult, check
+from .registration import REFUTED, VERIFIED, CheckResult, check
 
 __all__ = ["RUNS", "run_series"]
 
@@ -42,10 +42,10 @@ RUNS = {
 
 def _delay(t, f, window):
     """∫_{t-window}^t f (trapezoid, zero history) for every column of f."""
-    from sim_validate.lyapunov import _delay_integral
+    from sim_validate.lyapunov import delay_integral
 
     f = np.atleast_2d(f.T).T
-    return np.stack([_delay_integral(t, f[:, k], window) for k in range(f.shape[1])], axis=1)
+    return np.stack([delay_integral(t, f[:, k], window) for k in range(f.shape[1])], axis=1)
 
 
 def run_series(ctx, name):

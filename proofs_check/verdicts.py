@@ -27,7 +27,7 @@ changed); the test suite does the same.
 
 from synth.exceptions import InputError, InternalError
 
-from .registry import REFUTED, UNDECIDED
+from .registration import REFUTED, UNDECIDED
 
 __all__ = ["PROOFS", "FORMULA_SETS", "decide", "compute_verdicts", "stale_verdicts",
            "write_verdicts"]

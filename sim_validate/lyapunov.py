@@ -29,7 +29,7 @@ from synth.riccati import observer_controller_matrices
 from synth.theorem24 import gain_quantities
 
 __all__ = ["LyapunovSeries", "lyapunov_series", "bound_2_23", "bound_constants", "BoundCheck",
-           "control_inputs"]
+           "control_inputs", "delay_integral"]
 
 
 def control_inputs(result):
@@ -138,7 +138,7 @@ def lyapunov_series(result, omega, tau_M=None):
     dVo_links = 2 * P_quad(P, xb_r, xb_v, dxb_r, dxb_v)
     Vo = np.nansum(Vo_links, axis=1)
     dVo = np.nansum(dVo_links, axis=1)
-    delay = _delay_integral(result.t, np.sqrt(np.maximum(Vo, 0.0)), tau_M)
+    delay = delay_integral(result.t, np.sqrt(np.maximum(Vo, 0.0)), tau_M)
     return LyapunovSeries(result.t, Vc, Vo, dVc, dVo, Vo_links, dVo_links, delay, tau_M)
 
 
@@ -148,9 +148,13 @@ def P_quad(M, ar, av, br, bv):
                   axis=-1)
 
 
-def _delay_integral(t, f, window):
+def delay_integral(t, f, window):
     """``∫_{t - window}^t f`` on the grid ``t`` (trapezoid, linear interpolation at the left
-    end, ``f = 0`` before the first instant)."""
+    end, ``f = 0`` before the first instant).
+
+    Used by :func:`lyapunov_series` (the integral of √V_o over the last τ_M) and by
+    :mod:`proofs_check.trajectories`.
+    """
     F = np.concatenate([[0.0], np.cumsum(np.diff(t) * (f[1:] + f[:-1]) / 2)])
     left = t - window
     F_left = np.interp(left, t, F, left=0.0)

@@ -134,7 +134,8 @@ def simulate_reference(sc, model, schedule, t_out, extra=None):
     SimulationResult
         With ``method = "ode"``.
     """
-    from .simulate import event_arrays, problem_scale
+    from .scenario import problem_scale
+    from .schedule import event_arrays
 
     loop = _Loop(sc, model, extra)
     N, m, L = sc.N, sc.m, model.n_links

@@ -83,7 +83,7 @@ Thesis inconsistencies handled here
 * (4.5) is printed ``φ_d = atan2(ṙ_x, ṙ_y)``: with the usual ``atan2(y, x)`` this is the angle
   from the *y* axis, which contradicts (4.4) and the second form of (4.6).  The standard
   heading ``atan2(ṙ_y, ṙ_x)`` is used.
-* Algorithm 3 computes the repulsion "if |β_ij| > α_ij", which by (4.9) is the *no-collision*
+* Algorithm 3 computes the repulsion "if ``|β_ij| > α_ij``", which by (4.9) is the *no-collision*
   case; the text says the repulsion acts "only when the velocity cone predicts a possible
   collision".  The text is followed: repulsion when ``|β_ij| <= α_ij``.
 * (4.6) allows ``v_d = ±||ṙ_d||``; with ``φ_d = atan2(v_d,y, v_d,x)`` its two forms agree with
@@ -124,7 +124,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from synth import _validate
+from synth import validation
 from synth.exceptions import InputError
 from synth.graph import Network
 
@@ -166,9 +166,9 @@ __all__ = [
     "write_robot_plots",
 ]
 
-#: Speed limit |v| <= V_MAX (m/s): "limited to about 1 m/s in the experiments" (§4.2).
+#: Speed limit ``|v| <= V_MAX`` (m/s): "limited to about 1 m/s in the experiments" (§4.2).
 V_MAX = 1.0
-#: Turn-rate limit |ω| <= OMEGA_MAX (rad/s); not given by the thesis (see the module notes).
+#: Turn-rate limit ``|ω| <= OMEGA_MAX`` (rad/s); not given by the thesis (see the module notes).
 OMEGA_MAX = 2.0
 #: Limit ||u_i|| <= A_MAX (m/s²) of the desired acceleration (see the module notes).
 A_MAX = 10.0
@@ -458,7 +458,7 @@ def collision_predicted(r_i: ArrayLike, r_j: ArrayLike, v_i: ArrayLike, v_j: Arr
     References
     ----------
     Ajwad (2020), §4.11.1, eqs. (4.7)–(4.9).  Algorithm 3 prints the opposite test
-    ("if |β_ij| > α_ij then compute u^r"); the text of §4.11 is followed.
+    ("if ``|β_ij| > α_ij`` then compute ``u^r``"); the text of §4.11 is followed.
 
     Examples
     --------
@@ -499,8 +499,8 @@ def _cone_gate(diff, rel_v, r):
 
 # ---------------------------------------------------------------------- scenario
 def _number(value, name, kind="real"):
-    helper = {"real": _validate.real_number, "positive": _validate.positive_number,
-              "nonnegative": _validate.nonnegative_number}[kind]
+    helper = {"real": validation.real_number, "positive": validation.positive_number,
+              "nonnegative": validation.nonnegative_number}[kind]
     try:
         return helper(value, name)
     except InputError as exc:
@@ -668,7 +668,7 @@ class RobotScenario:
                _number(self.pid[2], "PID gain D", "nonnegative"))
         put("pid", pid)
         try:
-            tau_m, tau_M = _validate.sampling_bounds(self.tau_m, self.tau_M)
+            tau_m, tau_M = validation.sampling_bounds(self.tau_m, self.tau_M)
         except InputError as exc:
             raise ScenarioError(str(exc)) from None
         put("tau_m", tau_m)

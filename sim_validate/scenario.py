@@ -64,7 +64,7 @@ from .exceptions import ScenarioError
 from .model import Gains, LoopModel
 from .signals import Formation, LeaderInput
 
-__all__ = ["Scenario", "load_scenario", "parse_scenario", "random_initial_state"]
+__all__ = ["Scenario", "load_scenario", "parse_scenario", "random_initial_state", "problem_scale"]
 
 _TOP_KEYS = {"name", "description", "graph", "graphs", "gains", "sampling", "leader", "initial",
              "formation", "switching", "duration", "output_dt", "dimension", "thesis",
@@ -523,3 +523,14 @@ def _collision(spec, where):
         return CollisionSettings(R, r, **flags)
     except ScenarioError as exc:
         raise ScenarioError(f"{where}collision: {exc}") from None
+
+
+def problem_scale(sc):
+    """A magnitude of the problem (initial states and the leader's reach over the run)."""
+    values = [1.0, float(np.abs(sc.r_init).max()), float(np.abs(sc.v_init).max()),
+              float(np.abs(sc.leader_r0).max() + np.abs(sc.leader_v0).max() * sc.duration
+                    + sc.leader_input.delta0 * sc.duration**2)]
+    if sc.formation.active:
+        fr, fv = sc.formation.offsets(0.0, sc.N, sc.m)
+        values += [float(np.abs(fr).max()), float(np.abs(fv).max())]
+    return max(values)

@@ -51,12 +51,12 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
-from synth import _validate
-from synth._validate import call_as
-from synth._validate import is_integer as _is_int
-from synth._validate import short_repr as _short
+from synth import validation
 from synth.exceptions import InternalError
 from synth.graph import Network
+from synth.validation import call_as
+from synth.validation import is_integer as _is_int
+from synth.validation import short_repr as _short
 
 from .exceptions import ScheduleError
 
@@ -68,6 +68,7 @@ __all__ = [
     "synchronous_schedule",
     "read_schedule_csv",
     "with_packet_loss",
+    "event_arrays",
 ]
 
 #: A link (receiver i, sender j).
@@ -97,7 +98,7 @@ def _fmt_two(a, b):
 
 
 def _checked(helper, *args):
-    """Call a :mod:`synth._validate` helper, re-raising its error as :class:`ScheduleError`."""
+    """Call a :mod:`synth.validation` helper, re-raising its error as :class:`ScheduleError`."""
     return call_as(ScheduleError, helper, *args)
 
 
@@ -258,7 +259,7 @@ class Schedule:
             arr += 0.0  # -0.0 -> 0.0
             times[link] = arr
         if horizon is not None:
-            horizon = _checked(_validate.nonnegative_number, horizon, "horizon")
+            horizon = _checked(validation.nonnegative_number, horizon, "horizon")
         self._init(times, horizon)
 
     def _init(self, times, horizon):
@@ -353,7 +354,7 @@ class Schedule:
 
         The horizon becomes ``t_end`` (or stays, when it is already smaller).
         """
-        t_end = _checked(_validate.nonnegative_number, t_end, "t_end")
+        t_end = _checked(validation.nonnegative_number, t_end, "t_end")
         times = {}
         for link, arr in self._times.items():
             n = int(np.searchsorted(arr, t_end, side="right")) if _is_sorted(arr) else None
@@ -395,9 +396,9 @@ class Schedule:
         """
         where = f"{source}: " if source else ""
         try:
-            tau_m, tau_M = _checked(_validate.sampling_bounds, tau_m, tau_M)
+            tau_m, tau_M = _checked(validation.sampling_bounds, tau_m, tau_M)
             if duration is not None:
-                duration = _checked(_validate.nonnegative_number, duration, "duration")
+                duration = _checked(validation.nonnegative_number, duration, "duration")
             expected = _as_links(links)
         except ScheduleError as exc:
             raise ScheduleError(f"{where}{exc}") from None
@@ -476,7 +477,7 @@ def _is_sorted(arr):
 
 # ---------------------------------------------------------------------- generators
 def _horizon(horizon):
-    return _checked(_validate.positive_number, horizon, "horizon")
+    return _checked(validation.positive_number, horizon, "horizon")
 
 
 def _random_instants(rng, lo, hi, horizon):
@@ -547,7 +548,7 @@ def random_schedule(
     True
     """
     links = _as_links(links)
-    tau_m, tau_M = _checked(_validate.sampling_bounds, tau_m, tau_M)
+    tau_m, tau_M = _checked(validation.sampling_bounds, tau_m, tau_M)
     horizon = _horizon(horizon)
     rng = _rng(seed)
     delta = 2.0 * float(np.spacing(horizon + tau_M))
@@ -624,9 +625,9 @@ def periodic_schedule(
     links = _as_links(links)
     horizon = _horizon(horizon)
     periods = _per_link(period, links, "period", lambda v, name: _checked(
-        _validate.positive_number, v, name))
+        validation.positive_number, v, name))
     phases = _per_link(phase, links, "phase", lambda v, name: _checked(
-        _validate.nonnegative_number, v, name))
+        validation.nonnegative_number, v, name))
     times = {}
     for link in links:
         if not phases[link] < periods[link]:
@@ -837,10 +838,10 @@ def with_packet_loss(
     """
     if not isinstance(schedule, Schedule):
         raise ScheduleError(f"expected a Schedule, got {type(schedule).__name__}")
-    probability = _checked(_validate.real_number, probability, "packet-loss probability")
+    probability = _checked(validation.real_number, probability, "packet-loss probability")
     if not 0.0 <= probability < 1.0:
         raise ScheduleError(f"packet-loss probability must be in [0, 1), got {probability!r}")
-    tau_M = _checked(_validate.positive_number, tau_M, "tau_M")
+    tau_M = _checked(validation.positive_number, tau_M, "tau_M")
     rng = _rng(seed)
     times, violations = {}, []
     for link in schedule.links:
@@ -853,3 +854,20 @@ def with_packet_loss(
         for k in np.flatnonzero(np.diff(t) >= tau_M):
             violations.append((link, float(t[k]), float(t[k + 1])))
     return Schedule._trusted(times, schedule.horizon), violations
+
+
+def event_arrays(model, schedule):
+    """All samples as ``(times, link indices)`` sorted by time (ties: receiver, sender)."""
+    times, receivers, senders = schedule.events()
+    receivers = np.asarray(receivers, dtype=np.int64)
+    senders = np.asarray(senders, dtype=np.int64)
+    table = np.full((model.N + 1, model.N + 1), -1, dtype=np.int64)
+    table[model.receivers, model.senders] = np.arange(model.n_links)
+    inside = (receivers >= 0) & (receivers <= model.N) & (senders >= 0) & (senders <= model.N)
+    links = np.full(receivers.size, -1, dtype=np.int64)
+    links[inside] = table[receivers[inside], senders[inside]]
+    if np.any(links < 0):
+        bad = int(np.flatnonzero(links < 0)[0])
+        raise ScheduleError(f"unknown link ({int(receivers[bad])}, {int(senders[bad])}) in the "
+                            "schedule")
+    return np.asarray(times, dtype=float), links

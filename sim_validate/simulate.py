@@ -19,7 +19,8 @@ from .exact import DIVERGENCE_FACTOR, _agent_flow, _link_flow, reconstruct, run_
 from .exceptions import ScheduleError
 from .model import LoopModel
 from .result import SimulationResult
-from .schedule import Schedule, random_schedule, with_packet_loss
+from .scenario import problem_scale
+from .schedule import Schedule, event_arrays, random_schedule, with_packet_loss
 
 __all__ = ["simulate", "build_schedule", "output_times", "event_arrays"]
 
@@ -95,23 +96,6 @@ def build_schedule(model, tau_m, tau_M, duration, seed, switching=None, recorded
                 parts.append(a + span[a + span < b] if b < duration else a + span)
         instants[link] = np.concatenate(parts) if parts else np.zeros(0)
     return Schedule(instants, horizon=duration).restricted(duration)
-
-
-def event_arrays(model, schedule):
-    """All samples as ``(times, link indices)`` sorted by time (ties: receiver, sender)."""
-    times, receivers, senders = schedule.events()
-    receivers = np.asarray(receivers, dtype=np.int64)
-    senders = np.asarray(senders, dtype=np.int64)
-    table = np.full((model.N + 1, model.N + 1), -1, dtype=np.int64)
-    table[model.receivers, model.senders] = np.arange(model.n_links)
-    inside = (receivers >= 0) & (receivers <= model.N) & (senders >= 0) & (senders <= model.N)
-    links = np.full(receivers.size, -1, dtype=np.int64)
-    links[inside] = table[receivers[inside], senders[inside]]
-    if np.any(links < 0):
-        bad = int(np.flatnonzero(links < 0)[0])
-        raise ScheduleError(f"unknown link ({int(receivers[bad])}, {int(senders[bad])}) in the "
-                            "schedule")
-    return np.asarray(times, dtype=float), links
 
 
 def _segments(model, switching, times, duration):
@@ -210,17 +194,6 @@ def _combined(first, second):
     if second is None:
         return first
     return lambda t, r, v: np.asarray(first(t, r, v)) + np.asarray(second(t, r, v))
-
-
-def problem_scale(sc):
-    """A magnitude of the problem (initial states and the leader's reach over the run)."""
-    values = [1.0, float(np.abs(sc.r_init).max()), float(np.abs(sc.v_init).max()),
-              float(np.abs(sc.leader_r0).max() + np.abs(sc.leader_v0).max() * sc.duration
-                    + sc.leader_input.delta0 * sc.duration**2)]
-    if sc.formation.active:
-        fr, fv = sc.formation.offsets(0.0, sc.N, sc.m)
-        values += [float(np.abs(fr).max()), float(np.abs(fv).max())]
-    return max(values)
 
 
 def _simulate_exact(sc, model, times, links, t_out):

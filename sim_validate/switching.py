@@ -35,11 +35,11 @@ from fractions import Fraction
 import numpy as np
 from numpy.typing import ArrayLike
 
-from synth import _validate
-from synth._validate import call_as
-from synth._validate import is_integer as _is_int
-from synth._validate import short_repr as _short
+from synth import validation
 from synth.exceptions import InternalError
+from synth.validation import call_as
+from synth.validation import is_integer as _is_int
+from synth.validation import short_repr as _short
 
 from .exceptions import SwitchingError
 
@@ -68,7 +68,7 @@ def _fmt_vs(x, ref):
 
 
 def _checked(helper, *args):
-    """Call a :mod:`synth._validate` helper, re-raising its error as :class:`SwitchingError`."""
+    """Call a :mod:`synth.validation` helper, re-raising its error as :class:`SwitchingError`."""
     return call_as(SwitchingError, helper, *args)
 
 
@@ -164,7 +164,7 @@ class SwitchingSignal:
                 f"{m[k]} (consecutive modes must differ)"
             )
         if horizon is not None:
-            horizon = _checked(_validate.positive_number, horizon, "horizon")
+            horizon = _checked(validation.positive_number, horizon, "horizon")
             if not horizon > t[-1]:
                 raise SwitchingError(
                     f"horizon {_fmt(horizon)} must be > the last instant t_{t.size - 1} = "
@@ -267,7 +267,7 @@ class SwitchingSignal:
 
         A switching at ``t_end`` itself has no effect on [0, t_end) and is dropped.
         """
-        t_end = _checked(_validate.positive_number, t_end, "t_end")
+        t_end = _checked(validation.positive_number, t_end, "t_end")
         n = int(np.searchsorted(self._times, t_end, side="left"))
         out = SwitchingSignal.__new__(SwitchingSignal)
         out._init(self._times[:n].copy(), self._modes[:n].copy(), self._n_modes, t_end)
@@ -403,16 +403,16 @@ def check_switching(
     if not isinstance(signal, SwitchingSignal):
         raise SwitchingError(f"expected a SwitchingSignal, got {type(signal).__name__}")
     if dwell is not None:
-        dwell = _checked(_validate.positive_number, dwell, "dwell")
+        dwell = _checked(validation.positive_number, dwell, "dwell")
     if average_dwell is not None:
-        average_dwell = _checked(_validate.positive_number, average_dwell, "average_dwell")
+        average_dwell = _checked(validation.positive_number, average_dwell, "average_dwell")
         chatter = 1 if chatter is None else _nonnegative_integer(chatter, "chatter")
     elif chatter is not None:
         raise SwitchingError("chatter (N0) is given without average_dwell (tau_a)")
     if horizon is None:
         horizon = signal.horizon
     if horizon is not None:
-        horizon = _checked(_validate.positive_number, horizon, "horizon")
+        horizon = _checked(validation.positive_number, horizon, "horizon")
         n = int(np.searchsorted(signal.times, horizon, side="left"))
     else:
         n = signal.times.size
@@ -570,10 +570,10 @@ def generate_switching(
     if not _is_int(n_modes) or n_modes < 2:
         raise SwitchingError(f"n_modes must be an integer >= 2, got {_short(n_modes)}")
     n_modes = int(n_modes)
-    horizon = _checked(_validate.positive_number, horizon, "horizon")
-    dwell = _checked(_validate.positive_number, dwell, "dwell")
+    horizon = _checked(validation.positive_number, horizon, "horizon")
+    dwell = _checked(validation.positive_number, dwell, "dwell")
     if average_dwell is not None:
-        average_dwell = _checked(_validate.positive_number, average_dwell, "average_dwell")
+        average_dwell = _checked(validation.positive_number, average_dwell, "average_dwell")
     if not _is_int(chatter) or chatter < 1:
         raise SwitchingError(
             f"chatter (N0) must be an integer >= 1 (N0 = 0 forbids any switching), "

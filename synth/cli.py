@@ -559,7 +559,7 @@ def _need_graph_and_gains(args, prog):
 
 
 def _loop_sampling(args, loop):
-    from ._validate import sampling_bounds
+    from .validation import sampling_bounds
 
     tau_M = args.tau_M if args.tau_M is not None else loop.tau_M
     if tau_M is None:

@@ -232,14 +232,14 @@ def resolve_sampling(graphs, tau_M=None, tau_m=None):
     Returns
     -------
     Sampling
-        Validated by :func:`synth._validate.sampling_bounds` (``0 <= τ_m < τ_M``).
+        Validated by :func:`synth.validation.sampling_bounds` (``0 <= τ_m < τ_M``).
 
     Raises
     ------
     InputError
         Naming the graph that lacks a τ_M, or the bounds that conflict.
     """
-    from ._validate import positive_number, sampling_bounds
+    from .validation import positive_number, sampling_bounds
 
     examples = [ex for _, ex in graphs]
     tau_M_source = "--tau-M"

@@ -38,8 +38,8 @@ import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
-from ._validate import is_integer as _is_int
 from .exceptions import GraphError, InputError
+from .validation import is_integer as _is_int
 
 __all__ = ["Network", "load_graph_file", "parse_graph_dict"]
 

@@ -487,8 +487,8 @@ def sweep_spec(target, grids, tau_m=None, method="auto", screen=True, max_tau=Fa
         A bad grid, a missing axis without a default, τ_M values not above τ_m, an unknown
         method, a loop too large for the method or the attack, no validator installed.
     """
-    from ._validate import TAU_M_RANGE, nonnegative_number
     from .netcert import NETWORK_METHODS, check_size
+    from .validation import TAU_M_RANGE, nonnegative_number
 
     unknown = sorted(set(grids) - set(AXES))
     if unknown:

@@ -22,7 +22,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import nonnegative_number, positive_integer, sampling_bounds
 from .constants import (
     CBAR_FACTOR,
     CONSTANT_NAMES,
@@ -36,6 +35,7 @@ from .formulas import get_formula_set
 from .graph import DENSE_LIMIT
 from .omega import select_omega
 from .riccati import observer_controller_matrices
+from .validation import nonnegative_number, positive_integer, sampling_bounds
 
 __all__ = ["SAFETY", "Theorem24Result", "theorem24", "check_network", "gain_quantities"]
 

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._validate import nonnegative_number, positive_integer, sampling_bounds
 from .constants import (
     CBAR_FACTOR,
     CONSTANT_NAMES,
@@ -40,6 +39,7 @@ from .formulas import get_formula_set
 from .omega import best_scale, select_omega
 from .riccati import observer_controller_matrices
 from .theorem24 import SAFETY, _H_for, check_network
+from .validation import nonnegative_number, positive_integer, sampling_bounds
 
 __all__ = ["Theorem29Result", "theorem29"]
 

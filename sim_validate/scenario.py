@@ -211,22 +211,51 @@ def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
     """Build a :class:`Scenario` from its dictionary form (see the module docstring).
 
     ``seed`` (optional) overrides ``sampling.seed`` and, when the initial state is random,
-    ``initial.seed``.
+    ``initial.seed``.  The sections are read in the order below, so that a file with several
+    faults is refused for the first of them.
     """
-    seed_override = seed
-    from .schedule import read_schedule_csv
-    from .switching import SwitchingSignal, generate_switching
-
     where = f"{source}: "
     if not isinstance(data, dict):
         raise ScenarioError(f"{where}a scenario must be a mapping")
-    unknown = sorted(set(data) - _TOP_KEYS)
-    if unknown:
-        raise ScenarioError(f"{where}unknown key{'s' if len(unknown) > 1 else ''} "
-                            f"{', '.join(map(repr, unknown))} "
-                            f"(allowed: {', '.join(sorted(_TOP_KEYS))})")
+    _refuse_unknown(data, _TOP_KEYS, where, "")
     base = Path(base) if base is not None else Path(".")
-    # graphs
+    networks = _graphs(data, base, where)
+    N = networks[0].N
+    gains = _gains(data, where)
+    tau_m, tau_M, sampling_seed, schedule, packet_loss = _sampling(data, base, where, seed)
+    m, r0, v0, leader_input = _leader(data, where)
+    init = _section(data, "initial", where, _INITIAL_KEYS)
+    r_init, v_init = _initial_state(init, N, m, where, seed)
+    duration = _num(data.get("duration", 60.0), "duration", where)
+    output_dt = _num(data.get("output_dt", 0.01), "output_dt", where)
+    rhat, vhat = _initial_estimates(init, LoopModel(networks, gains), m, where)
+    formation = _formation(data.get("formation"), N, m, where)
+    switching = _switching(data, len(networks), duration, where)
+    thesis = data.get("thesis") or {}
+    if not isinstance(thesis, dict):
+        raise ScenarioError(f"{where}'thesis' must be a mapping")
+    collision = _collision(data.get("collision"), where)
+    try:
+        return Scenario(networks, gains, tau_m, tau_M, duration, output_dt, r0, v0, leader_input,
+                        r_init, v_init, rhat, vhat, sampling_seed, schedule, packet_loss,
+                        formation, switching, str(data.get("name", name or "scenario")),
+                        str(data.get("description", "")), thesis, collision)
+    except ScenarioError as exc:
+        raise ScenarioError(f"{where}{exc}") from None
+
+
+def _refuse_unknown(mapping, allowed, where, section):
+    """Refuse keys of ``mapping`` outside ``allowed``, naming them and the allowed ones."""
+    unknown = sorted(set(mapping) - allowed)
+    if unknown:
+        raise ScenarioError(f"{where}{section}unknown key{'s' if len(unknown) > 1 else ''} "
+                            f"{', '.join(map(repr, unknown))} "
+                            f"(allowed: {', '.join(sorted(allowed))})")
+
+
+def _graphs(data, base, where):
+    """The networks of ``graph`` or ``graphs`` (files relative to ``base``, or example
+    names), each with a spanning tree rooted at the leader."""
     if "graph" in data and "graphs" in data:
         raise ScenarioError(f"{where}give either 'graph' or 'graphs', not both")
     specs = data.get("graphs", data.get("graph"))
@@ -248,19 +277,27 @@ def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
             net.check_spanning_tree()
         except InputError as exc:
             raise ScenarioError(f"{where}{exc}") from None
-    N = networks[0].N
-    # gains
+    return networks
+
+
+def _gains(data, where):
+    """The ``gains`` section: θ, λ and c̄, all required."""
     gains_d = _section(data, "gains", where, {"theta", "lambda", "cbar"}, required=True)
     for key in ("theta", "lambda", "cbar"):
         if key not in gains_d:
             raise ScenarioError(f"{where}gains: missing '{key}'")
     try:
-        gains = Gains(_num(gains_d["theta"], "gains.theta", where),
-                      _num(gains_d["lambda"], "gains.lambda", where),
-                      _num(gains_d["cbar"], "gains.cbar", where))
+        return Gains(_num(gains_d["theta"], "gains.theta", where),
+                     _num(gains_d["lambda"], "gains.lambda", where),
+                     _num(gains_d["cbar"], "gains.cbar", where))
     except InputError as exc:
         raise ScenarioError(f"{where}{exc}") from None
-    # sampling
+
+
+def _sampling(data, base, where, seed_override):
+    """The ``sampling`` section: ``(tau_m, tau_M, seed, schedule or None, packet_loss)``."""
+    from .schedule import read_schedule_csv
+
     samp = _section(data, "sampling", where, {"tau_m", "tau_M", "seed", "schedule",
                                               "packet_loss"}, required=True)
     if "tau_M" not in samp:
@@ -274,7 +311,11 @@ def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
     if "schedule" in samp:
         schedule = read_schedule_csv(base / str(samp["schedule"]))
     packet_loss = _num(samp.get("packet_loss", 0.0), "sampling.packet_loss", where)
-    # leader
+    return tau_m, tau_M, seed, schedule, packet_loss
+
+
+def _leader(data, where):
+    """The dimension m and the ``leader`` section: ``(m, r0, v0, leader_input)``."""
     lead = _section(data, "leader", where, {"r0", "v0", "input"})
     dim = data.get("dimension")
     m = _int(dim, "dimension", where) if dim is not None else _inferred_dimension(
@@ -284,25 +325,29 @@ def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
     r0 = _vec(lead.get("r0", [0.0] * m), m, "leader.r0", where)
     v0 = _vec(lead.get("v0", [0.0] * m), m, "leader.v0", where)
     leader_input = _leader_input(lead.get("input", {"kind": "zero"}), m, where)
-    # initial state
-    init = _section(data, "initial", where, _INITIAL_KEYS)
+    return m, r0, v0, leader_input
+
+
+def _initial_state(init, N, m, where, seed_override):
+    """The followers' initial positions and velocities: given (``r`` and ``v``) or drawn
+    (:func:`random_initial_state`)."""
     if "r" in init or "v" in init:
         if not ("r" in init and "v" in init):
             raise ScenarioError(f"{where}initial: give both 'r' and 'v'")
-        r_init = _matrix(init["r"], N, m, "initial.r", where)
-        v_init = _matrix(init["v"], N, m, "initial.v", where)
-    else:
-        init_seed = _int(init.get("seed", 0), "initial.seed", where)
-        if seed_override is not None:
-            init_seed = int(seed_override)
-        r_init, v_init = random_initial_state(
-            N, m, init_seed,
-            _num(init.get("spread", 10.0), "initial.spread", where),
-            _num(init.get("velocity_spread", 1.0), "initial.velocity_spread", where))
-    duration = _num(data.get("duration", 60.0), "duration", where)
-    output_dt = _num(data.get("output_dt", 0.01), "output_dt", where)
-    gains_ok = gains
-    model = LoopModel(networks, gains_ok)
+        return (_matrix(init["r"], N, m, "initial.r", where),
+                _matrix(init["v"], N, m, "initial.v", where))
+    init_seed = _int(init.get("seed", 0), "initial.seed", where)
+    if seed_override is not None:
+        init_seed = int(seed_override)
+    return random_initial_state(
+        N, m, init_seed,
+        _num(init.get("spread", 10.0), "initial.spread", where),
+        _num(init.get("velocity_spread", 1.0), "initial.velocity_spread", where))
+
+
+def _initial_estimates(init, model, m, where):
+    """The observers' initial estimates per link (``initial.r_hat`` / ``v_hat``, zero by
+    default)."""
     rhat = np.zeros((model.n_links, m))
     vhat = np.zeros((model.n_links, m))
     for key, arr in (("r_hat", rhat), ("v_hat", vhat)):
@@ -311,40 +356,35 @@ def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
             if link not in model.index:
                 raise ScenarioError(f"{where}initial.{key}: unknown link {link_text!r}")
             arr[model.index[link]] = _vec(value, m, f"initial.{key}[{link_text}]", where)
-    formation = _formation(data.get("formation"), N, m, where)
-    switching = None
-    if "switching" in data:
-        if len(networks) < 2:
-            raise ScenarioError(f"{where}switching needs at least two graphs ('graphs')")
-        sw = _section(data, "switching", where, {"times", "modes", "dwell", "average_dwell",
-                                                 "chatter", "seed"})
-        if "times" in sw or "modes" in sw:
-            try:
-                switching = SwitchingSignal(sw.get("times"), sw.get("modes"), len(networks))
-            except InputError as exc:
-                raise ScenarioError(f"{where}switching: {exc}") from None
-        else:
-            if "dwell" not in sw:
-                raise ScenarioError(f"{where}switching: give 'times' and 'modes' or 'dwell'")
-            switching = generate_switching(
-                len(networks), duration, _num(sw["dwell"], "switching.dwell", where),
-                average_dwell=(None if sw.get("average_dwell") is None else
-                               _num(sw["average_dwell"], "switching.average_dwell", where)),
-                chatter=_int(sw.get("chatter", 1), "switching.chatter", where),
-                seed=_int(sw.get("seed", 0), "switching.seed", where))
-    elif len(networks) > 1:
-        raise ScenarioError(f"{where}several graphs need a 'switching' section")
-    thesis = data.get("thesis") or {}
-    if not isinstance(thesis, dict):
-        raise ScenarioError(f"{where}'thesis' must be a mapping")
-    collision = _collision(data.get("collision"), where)
-    try:
-        return Scenario(networks, gains, tau_m, tau_M, duration, output_dt, r0, v0, leader_input,
-                        r_init, v_init, rhat, vhat, seed, schedule, packet_loss, formation,
-                        switching, str(data.get("name", name or "scenario")),
-                        str(data.get("description", "")), thesis, collision)
-    except ScenarioError as exc:
-        raise ScenarioError(f"{where}{exc}") from None
+    return rhat, vhat
+
+
+def _switching(data, n_graphs, duration, where):
+    """The ``switching`` section: a given signal (``times``, ``modes``) or one drawn with a
+    dwell time; None for a single graph."""
+    from .switching import SwitchingSignal, generate_switching
+
+    if "switching" not in data:
+        if n_graphs > 1:
+            raise ScenarioError(f"{where}several graphs need a 'switching' section")
+        return None
+    if n_graphs < 2:
+        raise ScenarioError(f"{where}switching needs at least two graphs ('graphs')")
+    sw = _section(data, "switching", where, {"times", "modes", "dwell", "average_dwell",
+                                             "chatter", "seed"})
+    if "times" in sw or "modes" in sw:
+        try:
+            return SwitchingSignal(sw.get("times"), sw.get("modes"), n_graphs)
+        except InputError as exc:
+            raise ScenarioError(f"{where}switching: {exc}") from None
+    if "dwell" not in sw:
+        raise ScenarioError(f"{where}switching: give 'times' and 'modes' or 'dwell'")
+    return generate_switching(
+        n_graphs, duration, _num(sw["dwell"], "switching.dwell", where),
+        average_dwell=(None if sw.get("average_dwell") is None else
+                       _num(sw["average_dwell"], "switching.average_dwell", where)),
+        chatter=_int(sw.get("chatter", 1), "switching.chatter", where),
+        seed=_int(sw.get("seed", 0), "switching.seed", where))
 
 
 _INITIAL_KEYS = {"seed", "r", "v", "r_hat", "v_hat", "spread", "velocity_spread"}
@@ -399,11 +439,7 @@ def _section(data, key, where, allowed, required=False):
         return {}
     if not isinstance(value, dict):
         raise ScenarioError(f"{where}'{key}' must be a mapping")
-    unknown = sorted(set(value) - allowed)
-    if unknown:
-        raise ScenarioError(f"{where}{key}: unknown key{'s' if len(unknown) > 1 else ''} "
-                            f"{', '.join(map(repr, unknown))} "
-                            f"(allowed: {', '.join(sorted(allowed))})")
+    _refuse_unknown(value, allowed, where, f"{key}: ")
     return value
 
 

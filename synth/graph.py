@@ -121,72 +121,9 @@ class Network:
         if not _is_int(followers) or followers < 1:
             raise GraphError(f"{where}'followers' must be a positive integer, got {followers!r}")
         N = int(followers)
-        if not isinstance(edges, (list, tuple)):
-            raise GraphError(f"{where}'edges' must be a list of [j, i] pairs, got {edges!r}")
-        senders, receivers, seen = [], [], {}
-        for k, edge in enumerate(edges):
-            if (
-                not isinstance(edge, (list, tuple))
-                or len(edge) != 2
-                or not all(_is_int(x) for x in edge)
-            ):
-                raise GraphError(
-                    f"{where}edge #{k + 1} must be a pair of follower numbers [j, i], "
-                    f"got {edge!r}"
-                )
-            j, i = int(edge[0]), int(edge[1])
-            for agent in (j, i):
-                if not 1 <= agent <= N:
-                    extra = " (the leader 0 is listed under 'leader')" if agent == 0 else ""
-                    raise GraphError(
-                        f"{where}edge #{k + 1} [{j}, {i}] names follower {agent} outside "
-                        f"1..{N}{extra}"
-                    )
-            if i == j:
-                raise GraphError(f"{where}edge #{k + 1} [{j}, {i}] is a self-loop")
-            if (j, i) in seen:
-                raise GraphError(
-                    f"{where}edge #{k + 1} [{j}, {i}] duplicates edge #{seen[(j, i)] + 1}"
-                )
-            seen[(j, i)] = k
-            senders.append(j - 1)
-            receivers.append(i - 1)
-        if weights is None:
-            w = [1.0] * len(senders)
-        else:
-            if not isinstance(weights, (list, tuple)):
-                raise GraphError(f"{where}'weights' must be a list, got {weights!r}")
-            if len(weights) != len(senders):
-                raise GraphError(
-                    f"{where}'weights' has {len(weights)} entries but there are "
-                    f"{len(senders)} edges"
-                )
-            w = []
-            for k, value in enumerate(weights):
-                edge = f"[{senders[k] + 1}, {receivers[k] + 1}]"
-                if not _is_real(value):
-                    raise GraphError(f"{where}weight of edge {edge} is not a number: {value!r}")
-                value = float(value)
-                if not math.isfinite(value):
-                    raise GraphError(f"{where}weight of edge {edge} is not finite: {value!r}")
-                if value <= 0:
-                    raise GraphError(f"{where}weight of edge {edge} must be > 0, got {value!r}")
-                w.append(value)
-        if not isinstance(leader, (list, tuple)):
-            raise GraphError(f"{where}'leader' must be a list of follower numbers, got {leader!r}")
-        b = np.zeros(N)
-        for k, agent in enumerate(leader):
-            if not _is_int(agent):
-                raise GraphError(
-                    f"{where}leader entry #{k + 1} is not a follower number: {agent!r}"
-                )
-            if not 1 <= agent <= N:
-                raise GraphError(
-                    f"{where}leader entry #{k + 1} names follower {agent} outside 1..{N}"
-                )
-            if b[agent - 1]:
-                raise GraphError(f"{where}leader entry #{k + 1} repeats follower {agent}")
-            b[agent - 1] = 1.0
+        senders, receivers = _edge_list(edges, N, where)
+        w = _edge_weights(weights, senders, receivers, where)
+        b = _pinning_of(leader, N, where)
         net = cls(senders, receivers, w, b, name=name, source=source)
         net._check_pinned(where)
         return net
@@ -618,3 +555,84 @@ def _parse_yaml(text, path):
                 f"{problem}"
             ) from None
         raise InputError(f"{path}: invalid YAML: {problem}") from None
+
+
+def _edge_list(edges, N, where):
+    """0-based ``(senders, receivers)`` of ``[j, i]`` pairs (1-based followers), refusing a
+    malformed pair, a follower outside 1..N, a self-loop or a repeated edge."""
+    if not isinstance(edges, (list, tuple)):
+        raise GraphError(f"{where}'edges' must be a list of [j, i] pairs, got {edges!r}")
+    senders, receivers, seen = [], [], {}
+    for k, edge in enumerate(edges):
+        if (
+            not isinstance(edge, (list, tuple))
+            or len(edge) != 2
+            or not all(_is_int(x) for x in edge)
+        ):
+            raise GraphError(
+                f"{where}edge #{k + 1} must be a pair of follower numbers [j, i], "
+                f"got {edge!r}"
+            )
+        j, i = int(edge[0]), int(edge[1])
+        for agent in (j, i):
+            if not 1 <= agent <= N:
+                extra = " (the leader 0 is listed under 'leader')" if agent == 0 else ""
+                raise GraphError(
+                    f"{where}edge #{k + 1} [{j}, {i}] names follower {agent} outside "
+                    f"1..{N}{extra}"
+                )
+        if i == j:
+            raise GraphError(f"{where}edge #{k + 1} [{j}, {i}] is a self-loop")
+        if (j, i) in seen:
+            raise GraphError(
+                f"{where}edge #{k + 1} [{j}, {i}] duplicates edge #{seen[(j, i)] + 1}"
+            )
+        seen[(j, i)] = k
+        senders.append(j - 1)
+        receivers.append(i - 1)
+    return senders, receivers
+
+
+def _edge_weights(weights, senders, receivers, where):
+    """One positive finite weight per edge (all 1 when ``weights`` is None)."""
+    if weights is None:
+        return [1.0] * len(senders)
+    if not isinstance(weights, (list, tuple)):
+        raise GraphError(f"{where}'weights' must be a list, got {weights!r}")
+    if len(weights) != len(senders):
+        raise GraphError(
+            f"{where}'weights' has {len(weights)} entries but there are "
+            f"{len(senders)} edges"
+        )
+    w = []
+    for k, value in enumerate(weights):
+        edge = f"[{senders[k] + 1}, {receivers[k] + 1}]"
+        if not _is_real(value):
+            raise GraphError(f"{where}weight of edge {edge} is not a number: {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise GraphError(f"{where}weight of edge {edge} is not finite: {value!r}")
+        if value <= 0:
+            raise GraphError(f"{where}weight of edge {edge} must be > 0, got {value!r}")
+        w.append(value)
+    return w
+
+
+def _pinning_of(leader, N, where):
+    """The pinning vector b of the followers (1-based) listed as receiving the leader."""
+    if not isinstance(leader, (list, tuple)):
+        raise GraphError(f"{where}'leader' must be a list of follower numbers, got {leader!r}")
+    b = np.zeros(N)
+    for k, agent in enumerate(leader):
+        if not _is_int(agent):
+            raise GraphError(
+                f"{where}leader entry #{k + 1} is not a follower number: {agent!r}"
+            )
+        if not 1 <= agent <= N:
+            raise GraphError(
+                f"{where}leader entry #{k + 1} names follower {agent} outside 1..{N}"
+            )
+        if b[agent - 1]:
+            raise GraphError(f"{where}leader entry #{k + 1} repeats follower {agent}")
+        b[agent - 1] = 1.0
+    return b

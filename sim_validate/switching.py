@@ -335,6 +335,48 @@ def _adt_sup_exact(s, tau_a):
     return 1 + best, best_a, best_b
 
 
+def _dwell_violations(t, dwell):
+    """The intervals ``[t_k, t_{k+1})`` shorter than τ_d, decided in exact arithmetic where
+    the floats tie."""
+    d = np.diff(t)
+    violations = []
+    for k in np.flatnonzero(d <= dwell):
+        if d[k] == dwell and Fraction(t[k + 1]) - Fraction(t[k]) >= Fraction(dwell):
+            continue
+        length = (
+            f"lasts {_fmt_vs(d[k], dwell)} s" if d[k] < dwell
+            else f"rounds to {_fmt(d[k])} s but is shorter than {_fmt(dwell)} s in exact "
+            "arithmetic"
+        )
+        violations.append(
+            f"dwell time {_fmt(dwell)} s violated: interval [t_{k}, t_{k + 1}) = "
+            f"[{_fmt(t[k])}, {_fmt(t[k + 1])}) {length}"
+        )
+    return violations
+
+
+def _adt_violation(s, average_dwell, chatter):
+    """``(S, message or None)``: the supremum S of (2.29)'s left-hand side over the
+    switchings ``s`` and, when S > N0, the window that attains it.  Within rounding of N0 the
+    decision is made in exact arithmetic (:func:`_adt_sup_exact`)."""
+    worst, a, b = _adt_sup(s, average_dwell)
+    bad = worst > chatter
+    scale = s.size + (s[-1] / average_dwell if s.size else 0.0) + chatter + 1
+    if abs(worst - chatter) <= 8.0 * _EPS * scale:
+        exact, a, b = _adt_sup_exact(s, average_dwell)
+        worst, bad = float(exact), exact > chatter
+        # round towards the decision, so that worst <= N0 iff (2.29) holds
+        worst = max(worst, math.nextafter(chatter, math.inf)) if bad else min(worst, chatter)
+    if not bad:
+        return worst, None
+    return worst, (
+        f"average dwell time tau_a = {_fmt(average_dwell)} s with N0 = {chatter} "
+        f"violated (Definition 26): the {b - a + 1} switchings t_{a + 1}..t_{b + 1} in "
+        f"[{_fmt(s[a])}, {_fmt(s[b])}] give N_sigma(t1, t2) - (t2 - t1)/tau_a -> "
+        f"{_fmt_vs(worst, chatter)} > N0 for t1 = {_fmt(s[a])}, t2 -> {_fmt(s[b])}+"
+    )
+
+
 def check_switching(
     signal: SwitchingSignal,
     dwell: float | None = None,
@@ -417,42 +459,13 @@ def check_switching(
     else:
         n = signal.times.size
     t = signal.times[:n]
-    violations = []
-
     d = np.diff(t)
     min_dwell = float(d.min()) if d.size else math.inf
-    if dwell is not None:
-        for k in np.flatnonzero(d <= dwell):
-            if d[k] == dwell and Fraction(t[k + 1]) - Fraction(t[k]) >= Fraction(dwell):
-                continue
-            length = (
-                f"lasts {_fmt_vs(d[k], dwell)} s" if d[k] < dwell
-                else f"rounds to {_fmt(d[k])} s but is shorter than {_fmt(dwell)} s in exact "
-                "arithmetic"
-            )
-            violations.append(
-                f"dwell time {_fmt(dwell)} s violated: interval [t_{k}, t_{k + 1}) = "
-                f"[{_fmt(t[k])}, {_fmt(t[k + 1])}) {length}"
-            )
-
+    violations = [] if dwell is None else _dwell_violations(t, dwell)
     worst = math.nan
     if average_dwell is not None:
-        s = t[1:]
-        worst, a, b = _adt_sup(s, average_dwell)
-        bad = worst > chatter
-        scale = s.size + (s[-1] / average_dwell if s.size else 0.0) + chatter + 1
-        if abs(worst - chatter) <= 8.0 * _EPS * scale:
-            exact, a, b = _adt_sup_exact(s, average_dwell)
-            worst, bad = float(exact), exact > chatter
-            # round towards the decision, so that worst <= N0 iff (2.29) holds
-            worst = max(worst, math.nextafter(chatter, math.inf)) if bad else min(worst, chatter)
-        if bad:
-            violations.append(
-                f"average dwell time tau_a = {_fmt(average_dwell)} s with N0 = {chatter} "
-                f"violated (Definition 26): the {b - a + 1} switchings t_{a + 1}..t_{b + 1} in "
-                f"[{_fmt(s[a])}, {_fmt(s[b])}] give N_sigma(t1, t2) - (t2 - t1)/tau_a -> "
-                f"{_fmt_vs(worst, chatter)} > N0 for t1 = {_fmt(s[a])}, t2 -> {_fmt(s[b])}+"
-            )
+        worst, violation = _adt_violation(t[1:], average_dwell, chatter)
+        violations += [violation] if violation else []
     return SwitchingCheck(not violations, min_dwell, worst, violations)
 
 
@@ -490,6 +503,63 @@ def _rng(seed):
             f"seed must be an integer >= 0 or a numpy Generator, got {_short(seed)}"
         )
     return np.random.default_rng(int(seed))
+
+
+def _generation_arguments(n_modes, horizon, dwell, average_dwell, chatter):
+    """The arguments of :func:`generate_switching`, checked and converted."""
+    if not _is_int(n_modes) or n_modes < 2:
+        raise SwitchingError(f"n_modes must be an integer >= 2, got {_short(n_modes)}")
+    n_modes = int(n_modes)
+    horizon = _checked(validation.positive_number, horizon, "horizon")
+    dwell = _checked(validation.positive_number, dwell, "dwell")
+    if average_dwell is not None:
+        average_dwell = _checked(validation.positive_number, average_dwell, "average_dwell")
+    if not _is_int(chatter) or chatter < 1:
+        raise SwitchingError(
+            f"chatter (N0) must be an integer >= 1 (N0 = 0 forbids any switching), "
+            f"got {_short(chatter)}"
+        )
+    chatter = int(chatter)
+    if horizon / dwell > _MAX_SWITCHINGS:
+        raise SwitchingError(
+            f"horizon / dwell = {_fmt(horizon / dwell)} exceeds {_MAX_SWITCHINGS} switchings"
+        )
+    return n_modes, horizon, dwell, average_dwell, chatter
+
+
+def _draw_switchings(rng, n_modes, horizon, dwell, tau_a, chatter):
+    """The switching instants and modes of :func:`generate_switching` (its Notes: the
+    construction and its floating-point margins), drawn from ``rng``."""
+    step = dwell + 8.0 * _EPS * (horizon + dwell)  # dwell margin
+    if tau_a is not None:
+        delta = 16.0 * _EPS * (horizon + dwell + (horizon / dwell + chatter + 2) * tau_a)
+
+    mode = int(rng.integers(n_modes))
+    times, modes = [0.0], [mode]
+    q = [None]  # q[a] = s_a - a tau_a, 1-based
+    q_max = -math.inf
+    block = 256  # draws taken from the generator this many at a time (fewer calls)
+    extras, offsets, used = (), (), block
+    b = 0
+    while True:
+        if used == block:
+            extras = rng.exponential(dwell, block).tolist()
+            offsets = rng.integers(1, n_modes, block).tolist()
+            used = 0
+        b += 1
+        s_b = times[-1] + step + extras[used]
+        if tau_a is not None and b - chatter >= 1:
+            q_max = max(q_max, q[b - chatter])
+            s_b = max(s_b, (b + 1 - chatter) * tau_a + q_max + delta)
+        if not s_b < horizon:
+            break
+        mode = (mode + offsets[used]) % n_modes
+        used += 1
+        times.append(s_b)
+        modes.append(mode)
+        if tau_a is not None:
+            q.append(s_b - b * tau_a)
+    return times, modes
 
 
 def generate_switching(
@@ -567,57 +637,12 @@ def generate_switching(
     >>> check_switching(sig, dwell=0.5, average_dwell=2.0, chatter=2).ok
     True
     """
-    if not _is_int(n_modes) or n_modes < 2:
-        raise SwitchingError(f"n_modes must be an integer >= 2, got {_short(n_modes)}")
-    n_modes = int(n_modes)
-    horizon = _checked(validation.positive_number, horizon, "horizon")
-    dwell = _checked(validation.positive_number, dwell, "dwell")
-    if average_dwell is not None:
-        average_dwell = _checked(validation.positive_number, average_dwell, "average_dwell")
-    if not _is_int(chatter) or chatter < 1:
-        raise SwitchingError(
-            f"chatter (N0) must be an integer >= 1 (N0 = 0 forbids any switching), "
-            f"got {_short(chatter)}"
-        )
-    chatter = int(chatter)
-    if horizon / dwell > _MAX_SWITCHINGS:
-        raise SwitchingError(
-            f"horizon / dwell = {_fmt(horizon / dwell)} exceeds {_MAX_SWITCHINGS} switchings"
-        )
-    rng = _rng(seed)
-    tau_a = average_dwell
-    step = dwell + 8.0 * _EPS * (horizon + dwell)  # dwell margin
-    if tau_a is not None:
-        delta = 16.0 * _EPS * (horizon + dwell + (horizon / dwell + chatter + 2) * tau_a)
-
-    mode = int(rng.integers(n_modes))
-    times, modes = [0.0], [mode]
-    q = [None]  # q[a] = s_a - a tau_a, 1-based
-    q_max = -math.inf
-    block = 256
-    extras, offsets, used = (), (), block
-    b = 0
-    while True:
-        if used == block:
-            extras = rng.exponential(dwell, block).tolist()
-            offsets = rng.integers(1, n_modes, block).tolist()
-            used = 0
-        b += 1
-        s_b = times[-1] + step + extras[used]
-        if tau_a is not None and b - chatter >= 1:
-            q_max = max(q_max, q[b - chatter])
-            s_b = max(s_b, (b + 1 - chatter) * tau_a + q_max + delta)
-        if not s_b < horizon:
-            break
-        mode = (mode + offsets[used]) % n_modes
-        used += 1
-        times.append(s_b)
-        modes.append(mode)
-        if tau_a is not None:
-            q.append(s_b - b * tau_a)
+    n_modes, horizon, dwell, average_dwell, chatter = _generation_arguments(
+        n_modes, horizon, dwell, average_dwell, chatter)
+    times, modes = _draw_switchings(_rng(seed), n_modes, horizon, dwell, average_dwell, chatter)
     signal = SwitchingSignal(times, np.array(modes, dtype=np.int64), n_modes, horizon=horizon)
     result = check_switching(
-        signal, dwell, average_dwell, chatter if tau_a is not None else None
+        signal, dwell, average_dwell, chatter if average_dwell is not None else None
     )
     if not result.ok:  # cannot happen (see Notes)
         raise InternalError(f"generate_switching: internal error: {result.violations[0]}")

@@ -430,29 +430,12 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
     CampaignError
         A task raised (the first error, with its key), or was lost beyond its retries.
     """
-    keys = [k for k, _ in tasks]
-    if len(set(keys)) != len(keys):
-        raise InputError(f"{campaign.name}: duplicate task keys")
-    done = (prepare_folder(directory, campaign, len(tasks), resume) if directory is not None
-            else {})
-    stray = set(done) - set(keys)
-    if stray:
-        raise InputError(f"--resume {directory}: rows for keys this campaign does not have "
-                         f"({sorted(stray)[:3]})")
+    done = _rows_done(campaign, tasks, directory, resume)
     todo = [(k, p) for k, p in tasks if k not in done]
     if progress:
         progress.update(len(done))
     rows = dict(done)
-    stream = None
-    if directory is not None:
-        path = Path(directory) / "rows.csv"
-        fresh = not path.exists() or path.stat().st_size == 0
-        if not fresh:
-            _truncate_torn_line(path)
-        stream = open(path, "a", encoding="utf-8", newline="")
-        if fresh:
-            stream.write(campaign.header())
-            stream.flush()
+    stream = None if directory is None else _open_rows(Path(directory) / "rows.csv", campaign)
     own = engine is None and bool(todo)
     try:
         if todo:
@@ -472,6 +455,34 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
         table = campaign.header() + "".join(campaign.line(rows[k]) for k in sorted(rows))
         atomic_write_text(Path(directory) / "results.csv", table)
     return {k: rows[k] for k in sorted(rows)}
+
+
+def _rows_done(campaign, tasks, directory, resume):
+    """The rows already on disk (``{key: row}``, none without ``directory``), after checking
+    the task keys and the folder (:func:`prepare_folder`)."""
+    keys = [k for k, _ in tasks]
+    if len(set(keys)) != len(keys):
+        raise InputError(f"{campaign.name}: duplicate task keys")
+    done = (prepare_folder(directory, campaign, len(tasks), resume) if directory is not None
+            else {})
+    stray = set(done) - set(keys)
+    if stray:
+        raise InputError(f"--resume {directory}: rows for keys this campaign does not have "
+                         f"({sorted(stray)[:3]})")
+    return done
+
+
+def _open_rows(path, campaign):
+    """``rows.csv`` opened for appending: with its header when new, without a torn last line
+    when resumed."""
+    fresh = not path.exists() or path.stat().st_size == 0
+    if not fresh:
+        _truncate_torn_line(path)
+    stream = open(path, "a", encoding="utf-8", newline="")
+    if fresh:
+        stream.write(campaign.header())
+        stream.flush()
+    return stream
 
 
 def _truncate_torn_line(path):

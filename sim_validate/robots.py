@@ -1391,43 +1391,12 @@ def simulate_robot_batch(scenarios: Iterable[RobotScenario]) -> list[RobotResult
     start_clock = time.perf_counter()
     loop = _Loop(scenarios)
     sc0 = scenarios[0]
-    schedule = random_schedule(loop.links, sc0.tau_m, sc0.tau_M, sc0.duration, sc0.seed)
-    ev_t, ev_i, ev_j = schedule.events()
-    keep = ev_t <= sc0.duration
-    ev_t = ev_t[keep]
-    ev_link = np.array([loop.index[(int(i), int(j))] for i, j in zip(ev_i[keep], ev_j[keep])],
-                       dtype=np.int64)
-    t_out = _output_times(sc0.duration, sc0.output_dt)
-    breaks = np.unique(np.r_[ev_t, t_out])
-    starts = np.searchsorted(ev_t, breaks, side="left")
-    ends = np.searchsorted(ev_t, breaks, side="right")
-    is_output = np.zeros(breaks.size, dtype=bool)
-    is_output[np.searchsorted(breaks, t_out)] = True
+    schedule, ev_link, breaks, starts, ends, is_output = _robot_events(loop, sc0)
     scale = np.array([max(1.0, float(np.abs(sc.initial_positions).max()),
                           float(np.abs(sc.leader_position).max()), sc.R,
                           sc.v_max * sc.duration) for sc in scenarios])
     limit = _DIVERGENCE_FACTOR * scale
-    shape = (loop.B, loop.size)
-    if sc0.method == "dop853":
-        from scipy.integrate import solve_ivp
-
-        atol = _DOP853_TOL * float(scale.min())
-
-        def flat(t, y):
-            return loop.evaluate(t, y.reshape(shape)).ravel()
-
-        def advance(t0, t1, Y):
-            with np.errstate(all="ignore"):
-                sol = solve_ivp(flat, (t0, t1), Y.ravel(), method="DOP853", rtol=_DOP853_TOL,
-                                atol=atol)
-            if not sol.success:
-                return np.full(shape, np.nan)
-            return loop.project(sol.y[:, -1].reshape(shape).copy())
-    else:
-        def advance(t0, t1, Y):
-            with np.errstate(all="ignore"):
-                return _rk4(loop.evaluate, t0, t1, Y, sc0.max_step, loop.project)
-
+    advance = _advancer(loop, sc0, float(scale.min()))
     Y = loop.initial_state()
     records = []
     diverged_at = [None] * loop.B
@@ -1441,15 +1410,7 @@ def simulate_robot_batch(scenarios: Iterable[RobotScenario]) -> list[RobotResult
         tb = float(tb)
         if tb > t_now:
             t_prev = t_now
-            Y_new = advance(t_now, tb, Y)
-            bad = loop.alive & ~(np.isfinite(Y_new).all(axis=1)
-                                 & (np.abs(Y_new).max(axis=1) <= limit))
-            if bad.any():
-                for k in np.flatnonzero(bad):
-                    diverged_at[k] = tb
-                Y_new[bad] = Y[bad]  # frozen at the last good state
-                loop.alive &= ~bad
-            Y = Y_new
+            Y = _freeze_diverged(loop, Y, advance(t_now, tb, Y), limit, tb, diverged_at)
             t_now = tb
             if not loop.alive.any():
                 break
@@ -1483,6 +1444,68 @@ def simulate_robot_batch(scenarios: Iterable[RobotScenario]) -> list[RobotResult
                                                else None)
         results.append(result)
     return results
+
+
+def _freeze_diverged(loop, Y, Y_new, limit, tb, diverged_at):
+    """``Y_new``, where the members that diverged at ``tb`` (a non-finite state or one beyond
+    ``limit``) are frozen at their last good state ``Y``, marked dead and their time
+    recorded in ``diverged_at``."""
+    bad = loop.alive & ~(np.isfinite(Y_new).all(axis=1) & (np.abs(Y_new).max(axis=1) <= limit))
+    if bad.any():
+        for k in np.flatnonzero(bad):
+            diverged_at[k] = tb
+        Y_new[bad] = Y[bad]  # frozen at the last good state
+        loop.alive &= ~bad
+    return Y_new
+
+
+def _robot_events(loop, sc):
+    """The batch's sampling schedule and the instants the integration stops at.
+
+    Returns ``(schedule, ev_link, breaks, starts, ends, is_output)``: the link of each
+    sample up to the duration, the sorted union of sampling and output instants, for each of
+    those the range ``starts[b]:ends[b]`` of its samples, and whether it is an output instant.
+    """
+    schedule = random_schedule(loop.links, sc.tau_m, sc.tau_M, sc.duration, sc.seed)
+    ev_t, ev_i, ev_j = schedule.events()
+    keep = ev_t <= sc.duration
+    ev_t = ev_t[keep]
+    ev_link = np.array([loop.index[(int(i), int(j))] for i, j in zip(ev_i[keep], ev_j[keep])],
+                       dtype=np.int64)
+    t_out = _output_times(sc.duration, sc.output_dt)
+    breaks = np.unique(np.r_[ev_t, t_out])
+    starts = np.searchsorted(ev_t, breaks, side="left")
+    ends = np.searchsorted(ev_t, breaks, side="right")
+    is_output = np.zeros(breaks.size, dtype=bool)
+    is_output[np.searchsorted(breaks, t_out)] = True
+    return schedule, ev_link, breaks, starts, ends, is_output
+
+
+def _advancer(loop, sc, scale):
+    """``advance(t0, t1, Y)``: the batch's state integrated over ``[t0, t1]`` (no sample
+    inside), with the scenario's method: DOP853 to :data:`_DOP853_TOL` (absolute tolerance
+    relative to ``scale``; NaN on failure) or fixed-step RK4 of at most ``max_step``."""
+    shape = (loop.B, loop.size)
+    if sc.method == "dop853":
+        from scipy.integrate import solve_ivp
+
+        atol = _DOP853_TOL * scale
+
+        def flat(t, y):
+            return loop.evaluate(t, y.reshape(shape)).ravel()
+
+        def advance(t0, t1, Y):
+            with np.errstate(all="ignore"):
+                sol = solve_ivp(flat, (t0, t1), Y.ravel(), method="DOP853", rtol=_DOP853_TOL,
+                                atol=atol)
+            if not sol.success:
+                return np.full(shape, np.nan)
+            return loop.project(sol.y[:, -1].reshape(shape).copy())
+    else:
+        def advance(t0, t1, Y):
+            with np.errstate(all="ignore"):
+                return _rk4(loop.evaluate, t0, t1, Y, sc.max_step, loop.project)
+    return advance
 
 
 def _distance_lower_bound(d0, d1, h, V, A):

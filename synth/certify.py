@@ -1025,13 +1025,22 @@ def _verify_lkf(system, method, values, tau_M, alpha):
     if method != "looped":
         checks.append(negative_definite(f"{method} LMI", Phi0, scale0))
         return verdict(checks, used, refuted)
+    refuted += _looped_checks(system, values, used, checks, Phi0, scale0, tau_M, alpha, q)
+    return verdict(checks, used, refuted)
+
+
+def _looped_checks(system, values, used, checks, Phi0, scale0, tau_M, alpha, q):
+    """Append to ``checks`` the looped functional's conditions: its LMI at every vertex
+    ``d ∈ {0, τ_M}^L`` of the clocks' ages, and its positivity; record N, S, U in ``used``
+    and return the clocks whose U is refuted (see :func:`_clock_psd`)."""
+    n, p, L = system.n, system.p, system.L
+    m, P = n + p + q, used["P"]
     N = [_finite_matrix(v, (n, p), f"N_{li + 1}") for li, v in enumerate(values["N"])]
     S = [_finite_matrix(v, (p, p), f"S_{li + 1}") for li, v in enumerate(values["S"])]
     if not len(N) == len(S) == len(values["U"]) == L:
         raise _Malformed("N, S and U need one matrix per clock")
     S = [(v + v.T) / 2 for v in S]
     U, refuted_u = _clock_psd(system, values["U"], "U")
-    refuted += refuted_u
     used.update(N=N, S=S, U=U)
     Mx = np.hstack([system.A, system.G, np.zeros((n, q))])
     Mz = np.hstack([system.E, system.F, np.zeros((p, q))])
@@ -1064,7 +1073,7 @@ def _verify_lkf(system, method, values, tau_M, alpha):
         pos[n:, n:] += S[li] / tau_M + e * U[li] / tau_M**2
     checks.append(positive_definite("looped positivity", pos, fro(P) + sum(
         2 * fro(N[li]) + fro(S[li]) / tau_M + e * fro(U[li]) / tau_M**2 for li in range(L))))
-    return verdict(checks, used, refuted)
+    return refuted_u
 
 
 def _verify_clock(system, values, tau_M, tau_m, alpha):

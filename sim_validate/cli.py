@@ -4,8 +4,8 @@
     Simulate a scenario (a file or an embedded scenario's name), write the figures,
     ``summary.json``, ``timing.json`` and ``manifest.json`` into DIR (default
     ``sim-out/NAME``) and print the summary.
-``sim-validate validate GRAPH --theta T --lambda L --cbar C [--tau-M S] [--runs N] [--jobs N]
-[--scheduler ADDRESS] [--out DIR | --resume DIR] [--quiet]``
+``sim-validate validate GRAPH --theta T --lambda L --cbar C [--tau-M S] [--runs N] ...``
+    (further options ``[--jobs N] [--scheduler ADDRESS] [--out DIR | --resume DIR] [--quiet]``)
     Many seeded runs with random schedules and initial states; convergence statistics, set
     beside two different certificates: ``certificate``, the verdict of the certificate engine
     (:func:`synth.netcert.certify_network`, sampled-data LMIs, with its certified decay rate

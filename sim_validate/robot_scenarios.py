@@ -18,7 +18,7 @@ Common choices
 Followers are numbered as in the thesis; the offsets below are listed in that order.
 
 §4.7 — consensus along x (``thesis-sec-4.7``, ``thesis-sec-4.7-ramp``)
----------------------------------------------------------------------
+----------------------------------------------------------------------
 Graph 0 → 1 → 2 (``thesis-sec-4.7``).  The thesis restricts the robots to the x axis "with some
 fixed offset in their y-positions" and treats them as double integrators (4.1).  Here
 ``motion = "x-only"``: every robot keeps its y and a heading of 0, moves along x with the signed

@@ -13,7 +13,8 @@ exception                     meaning                                      exit 
 :class:`SolverError`          the solver failed or was inaccurate          3
 :class:`VerificationError`    a solver result failed independent checks    3
 :class:`InternalError`        an invariant the code guarantees was         1
-                              violated (a bug: reported as internal error)
+                              violated (a bug: reported as internal
+                              error)
 ============================  ===========================================  ===========
 
 Every exception subclasses a built-in (``ValueError`` or ``RuntimeError``) so that callers who

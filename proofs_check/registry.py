@@ -62,4 +62,4 @@ def _load():
     # the modules holding the checks, imported when first needed (sympy and the simulations
     # are slow to import): importing one registers its checks.  They import
     # proofs_check.registration, never this module.
-    from . import collision, lemmas, numeric, switching, symbolic, trajectories  # noqa: F401
+    from .checks import collision, lemmas, numeric, switching, symbolic, trajectories  # noqa: F401

@@ -153,7 +153,7 @@ def delay_integral(t, f, window):
     end, ``f = 0`` before the first instant).
 
     Used by :func:`lyapunov_series` (the integral of √V_o over the last τ_M) and by
-    :mod:`proofs_check.trajectories`.
+    :mod:`proofs_check.checks.trajectories`.
     """
     F = np.concatenate([[0.0], np.cumsum(np.diff(t) * (f[1:] + f[:-1]) / 2)])
     left = t - window

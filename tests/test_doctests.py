@@ -21,7 +21,7 @@ MODULES = sorted(
 def test_the_modules_with_examples_are_found():
     # the six modules the issue counted, and the ones that gained examples since
     assert {"synth.collision", "synth.lemma16", "synth.riccati", "sim_validate.schedule",
-            "sim_validate.switching", "proofs_check.lemmas"} <= set(MODULES)
+            "sim_validate.switching", "proofs_check.checks.lemmas"} <= set(MODULES)
 
 
 @pytest.mark.parametrize("name", MODULES)

@@ -15,7 +15,7 @@ reach) and compared with synth's, with the spectral radii; and the control law t
 validators evaluate on a result (``sim_validate.lyapunov.control_inputs``) is compared with
 the loop's.  The other implementations of the loop are tied elsewhere: the ODE reference
 (``sim_validate.reference``) to the exact propagation in ``tests/sim_validate/test_exact.py``,
-the Step-2 form of ``proofs_check.numeric`` in ``tests/proofs_check/test_numeric.py``.
+the Step-2 form of ``proofs_check.checks.numeric`` in ``tests/proofs_check/test_numeric.py``.
 """
 
 import numpy as np

@@ -1,8 +1,9 @@
-"""The checks of §3.3 and Appendices C-D (proofs_check.collision) give the expected verdicts.
+"""The checks of §3.3 and Appendices C-D (proofs_check.checks.collision) give the expected
+verdicts.
 
-Importing :mod:`proofs_check.collision` registers its checks; the registry's loader is not used
-(it imports modules that may not exist).  One :class:`Context` is shared by the module so that
-the repulsive simulation of the square scenario runs once.
+Importing :mod:`proofs_check.checks.collision` registers its checks; the registry's loader is
+not used (it imports modules that may not exist).  One :class:`Context` is shared by the module
+so that the repulsive simulation of the square scenario runs once.
 """
 
 import math
@@ -12,7 +13,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-import proofs_check.collision as collision
+import proofs_check.checks.collision as collision
 from proofs_check.context import Context
 from proofs_check.registry import CHECKS, REFUTED, VERIFIED
 

@@ -14,7 +14,7 @@ import scipy.linalg as sla
 import sympy as sp
 from scipy.interpolate import BarycentricInterpolator
 
-import proofs_check.lemmas as lemmas
+import proofs_check.checks.lemmas as lemmas
 from proofs_check.context import Context
 from proofs_check.registry import CHECKS, REFUTED, UNDECIDED, VERIFIED
 

@@ -1,7 +1,7 @@
 """The quantities the Step-4 checks evaluate are the loop and the formulas synth uses.
 
-``proofs_check.numeric.Instance`` writes the control law (2.17) and the tracking-error dynamics
-in the scaled coordinates of Steps 2-3 (ē_i = Γ_λ e_i, x̄_l = Δ_θ x̃_l): a deliberate second
+``proofs_check.checks.numeric.Instance`` writes the control law (2.17) and the tracking-error
+dynamics in the scaled coordinates of Steps 2-3 (ē_i = Γ_λ e_i, x̄_l = Δ_θ x̃_l): a deliberate second
 implementation.  Here both are evaluated on random instances against the loop of
 :func:`synth.sampled.consensus_loop` mapped back to the original coordinates.  Tolerance:
 relative 1e-12 of the largest term — the two sides differ by a diagonal scaling and the order
@@ -11,7 +11,7 @@ of a few sums (rounding near 1e-15 of the terms' size); a gain c̄ changed by 1e
 import numpy as np
 import pytest
 
-from proofs_check import numeric
+from proofs_check.checks import numeric
 from synth.riccati import observer_controller_matrices
 from synth.sampled import consensus_loop, link_weights
 

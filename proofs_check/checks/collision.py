@@ -19,7 +19,7 @@ import itertools
 import numpy as np
 import sympy as sp
 
-from .registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
+from ..registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
 
 __all__ = ["SQUARE_DURATION", "SQUARE_OUTPUT_DT", "SQUARE_SEED", "INTEGRAL_RTOL",
            "REDUCTION_RTOL"]

@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from .registration import REFUTED, VERIFIED, CheckResult, check
+from ..registration import REFUTED, VERIFIED, CheckResult, check
 
 __all__ = ["random_instance", "Instance", "TOLERANCE", "ratio"]
 

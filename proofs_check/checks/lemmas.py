@@ -35,7 +35,7 @@ from scipy.optimize import linear_sum_assignment
 
 from synth.exceptions import InputError
 
-from .registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
+from ..registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
 
 __all__ = ["RTOL", "random_m_matrix", "is_hurwitz", "extremal_dde"]
 

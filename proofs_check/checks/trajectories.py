@@ -17,7 +17,7 @@ Along each run the Lyapunov functions of (A.4)–(A.6) and their exact derivativ
 evaluated by :func:`sim_validate.lyapunov.lyapunov_series`, the delay integrals by the
 trapezoidal rule on a grid of ``τ_M/100`` (relative error far below the tolerance ``1e-6`` used
 here), and each claimed inequality ``L <= R`` is checked at every output instant; the worst ratio
-is reported with :func:`proofs_check.numeric.ratio`.  A failure on a certified run is a
+is reported with :func:`proofs_check.checks.numeric.ratio`.  A failure on a certified run is a
 refutation and its trajectory is saved as evidence.
 """
 
@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .registration import REFUTED, VERIFIED, CheckResult, check
+from ..registration import REFUTED, VERIFIED, CheckResult, check
 
 __all__ = ["RUNS", "run_series"]
 
@@ -95,8 +95,9 @@ def run_series(ctx, name):
 
 
 def ratios(L, R):
-    """Vectorised :func:`proofs_check.numeric.ratio`; ``L > R`` within ``TOLERANCE (|L| + |R|)``
-    counts as equality (ratio 1), and NaN marks instants where either side is not finite."""
+    """Vectorised :func:`proofs_check.checks.numeric.ratio`; ``L > R`` within
+    ``TOLERANCE (|L| + |R|)`` counts as equality (ratio 1), and NaN marks instants where either
+    side is not finite."""
     L = np.asarray(L, dtype=float)
     R = np.asarray(R, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):

@@ -9,7 +9,7 @@ every matrix of the proof is ``X ⊗ I_m``.
 
 import sympy as sp
 
-from .registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
+from ..registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
 
 __all__ = ["is_zero", "matrices"]
 

@@ -13,7 +13,7 @@ import math
 import numpy as np
 import sympy as sp
 
-from .registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
+from ..registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
 
 __all__ = []
 

@@ -276,7 +276,7 @@ MANIFEST = "manifest.json"
 TIMING = "timing.json"
 #: ``tool`` of a manifest.
 _MANIFEST_TOOL = "sim-validate run"
-#: Figures of the robot scenarios (:func:`sim_validate.robots.write_robot_plots`).
+#: Figures of the robot scenarios (:func:`sim_validate.plots.write_robot_plots`).
 _ROBOT_FIGURES = ("plane.png", "formation_errors.png", "distances.png")
 
 
@@ -506,13 +506,9 @@ _LIMIT_RTOL = 1e-9
 
 def _cmd_run_robots(args, out):
     """``run`` for the unicycle scenarios of Chapter 4 (:mod:`sim_validate.robots`)."""
+    from .plots import write_robot_plots
     from .robot_scenarios import ROBOT_SCENARIOS, load_robot_scenario
-    from .robots import (
-        compare_collision_modes,
-        extra_path_length,
-        simulate_robots,
-        write_robot_plots,
-    )
+    from .robots import compare_collision_modes, extra_path_length, simulate_robots
 
     if args.method is not None:
         raise InputError(f"--method does not apply to {args.scenario}: the robot loop is "

@@ -33,6 +33,8 @@ def test_every_public_module_has_an_api_page():
     for package in ("synth", "sim_validate", "proofs_check"):
         for path in (ROOT / package).rglob("*.py"):
             parts = path.relative_to(ROOT).with_suffix("").parts
+            if parts[-1] == "__init__" and len(parts) > 2:   # a subpackage has its page
+                parts = parts[:-1]
             if not any(p.startswith("_") for p in parts):
                 modules.add(".".join(parts))
     pages = {p.stem for p in (DOCS / "api").glob("*.rst")} - {"index"}

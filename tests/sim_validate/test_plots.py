@@ -12,8 +12,6 @@ from sim_validate.plots import (
     FILE_NAMES,
     LOG_FLOOR,
     MAX_POINTS,
-    _decimate,
-    _log_values,
     plot_distances,
     plot_estimation_errors,
     plot_plane,
@@ -22,6 +20,7 @@ from sim_validate.plots import (
     plot_tracking_errors,
     write_all,
 )
+from sim_validate.plots.simulation import _decimate, _log_values
 from sim_validate.scenario import Scenario, random_initial_state
 from sim_validate.signals import Formation, LeaderInput
 from sim_validate.simulate import simulate

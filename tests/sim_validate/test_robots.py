@@ -14,6 +14,7 @@ import pytest
 
 from sim_validate.exceptions import ScenarioError
 from sim_validate.model import Gains
+from sim_validate.plots import write_robot_plots
 from sim_validate.robot_scenarios import (
     SEC_4_10_POSITIONS,
     SEC_4_11_POSITIONS,
@@ -39,7 +40,6 @@ from sim_validate.robots import (
     unicycle_arc,
     unicycle_rhs,
     wrap_angle,
-    write_robot_plots,
 )
 from sim_validate.signals import Formation
 from synth.graph import Network

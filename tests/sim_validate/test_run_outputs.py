@@ -141,12 +141,12 @@ def test_run_failing_in_a_figure_publishes_nothing(capsys, tmp_path, monkeypatch
     assert run(capsys, "run", short, "--out", out, "--trajectory", traj)[0] == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
     before_traj = traj.read_bytes()
-    import sim_validate.plots
+    import sim_validate.plots.simulation
 
     def broken(*args, **kwargs):
         raise RuntimeError("injected in the sampling raster")
 
-    monkeypatch.setattr(sim_validate.plots, "plot_sampling_raster", broken)
+    monkeypatch.setattr(sim_validate.plots.simulation, "plot_sampling_raster", broken)
     code, _, err = run(capsys, "run", short, "--out", out, "--trajectory", traj, "--seed", "7")
     assert code == 1 and "injected in the sampling raster" in err
     assert {p.name: p.read_bytes() for p in out.iterdir()} == before

@@ -1,4 +1,4 @@
-"""Figures of a simulation result, saved as PNG files.
+"""Figures of one simulation result, saved as PNG files.
 
 Conventions (those of :mod:`sim_validate.result`):
 
@@ -52,10 +52,11 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from synth.exceptions import InputError
-from synth.fileio import atomic_open
+
+from .figures import DPI, canvas_figure, save_png
 
 if TYPE_CHECKING:
-    from .result import SimulationResult
+    from ..result import SimulationResult
 
 __all__ = [
     "LOG_FLOOR",
@@ -94,7 +95,6 @@ _MAX_LEGEND_FOLLOWERS = 12
 _MAX_PAIRS = 300
 #: Default length of the window of :func:`plot_sampling_raster`, in seconds.
 _RASTER_WINDOW = 2.0
-_DPI = 100
 #: Width of the right margin that holds a side legend, in inches.
 _LEGEND_WIDTH = 1.6
 
@@ -106,11 +106,7 @@ def _figure(nrows=1, figsize=(8.5, 5.0), sharex=True, legend=True, left=0.85):
     The margins are set in inches (``left``; the right one leaves room for a side legend when
     ``legend``), which is much cheaper than a layout engine for figures with many lines.
     """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize)
-    FigureCanvasAgg(fig)
+    fig = canvas_figure(figsize)
     axes = fig.subplots(nrows, 1, sharex=sharex, squeeze=False)
     width, height = figsize
     right = (_LEGEND_WIDTH if legend else 0.25) / width
@@ -126,22 +122,6 @@ def _side_legend(fig, handles, labels, **kwargs):
     anchor = (fig.subplotpars.right + 0.01, fig.subplotpars.top)
     fig.legend(handles, labels, loc="upper left", bbox_to_anchor=anchor, fontsize="small",
                **kwargs)
-
-
-def _save(fig, path, dpi):
-    """Write ``fig`` as a PNG file, atomically, and release its artists.
-
-    The PNG goes into a temporary file beside ``path`` that replaces ``path`` only once
-    complete (:func:`synth.fileio.atomic_open`): an error or a signal while drawing leaves no
-    file, or the old one, and no temporary file.
-    """
-    path = Path(path)
-    try:
-        with atomic_open(path, "wb") as fh:
-            fig.savefig(fh, dpi=dpi, format="png")
-    finally:
-        fig.clear()
-    return path
 
 
 def _decimate(K, max_points=MAX_POINTS):
@@ -275,11 +255,11 @@ def _plot_states(result, path, states, symbol, what, dpi):
     axes[-1, 0].set_xlabel("t [s]")
     _agent_legend(fig, axes[0, 0], N)
     fig.suptitle(_title(result, what))
-    return _save(fig, path, dpi)
+    return save_png(fig, path, dpi)
 
 
 def plot_positions(result: SimulationResult, path: str | os.PathLike, *,
-                   dpi: float = _DPI) -> Path:
+                   dpi: float = DPI) -> Path:
     """Every agent's position components ``r_i(t)`` against time.
 
     The leader is drawn thick and black, the followers in colour; the legend reads
@@ -302,7 +282,7 @@ def plot_positions(result: SimulationResult, path: str | os.PathLike, *,
 
 
 def plot_velocities(result: SimulationResult, path: str | os.PathLike, *,
-                    dpi: float = _DPI) -> Path:
+                    dpi: float = DPI) -> Path:
     """Every agent's velocity components ``v_i(t)`` against time (as :func:`plot_positions`).
 
     Parameters
@@ -320,7 +300,7 @@ def plot_velocities(result: SimulationResult, path: str | os.PathLike, *,
 
 # ---------------------------------------------------------------------- errors
 def plot_tracking_errors(result: SimulationResult, path: str | os.PathLike, *,
-                         dpi: float = _DPI) -> Path:
+                         dpi: float = DPI) -> Path:
     """Tracking errors per follower on a log axis, as in the thesis's Figs 2.9, 2.11, 2.13.
 
     Top: ``||r_i - f_ir - r_0||``; bottom: ``||v_i - f_iv - v_0||`` (the two parts of
@@ -358,11 +338,11 @@ def plot_tracking_errors(result: SimulationResult, path: str | os.PathLike, *,
     axes[1, 0].set_xlabel("t [s]")
     _agent_legend(fig, axes[0, 0], N)
     fig.suptitle(_title(result, "Tracking errors"))
-    return _save(fig, path, dpi)
+    return save_png(fig, path, dpi)
 
 
 def plot_estimation_errors(result: SimulationResult, path: str | os.PathLike, *,
-                           dpi: float = _DPI) -> Path:
+                           dpi: float = DPI) -> Path:
     """Observer errors ``||x̂_ij - x_j||`` per link on a log axis.
 
     Each link ``(i, j)`` is labelled ``"i←j"``; with more than 12 links the lines are thin and
@@ -401,12 +381,12 @@ def plot_estimation_errors(result: SimulationResult, path: str | os.PathLike, *,
         _side_legend(fig, *ax.get_legend_handles_labels(), title="link i←j")
     what = "Estimation errors" + (f" ({len(links)} links, coloured by receiver)" if many else "")
     fig.suptitle(_title(result, what))
-    return _save(fig, path, dpi)
+    return save_png(fig, path, dpi)
 
 
 # ---------------------------------------------------------------------- sampling
 def plot_sampling_raster(result: SimulationResult, path: str | os.PathLike,
-                         t_max: float | None = None, *, dpi: float = _DPI) -> Path:
+                         t_max: float | None = None, *, dpi: float = DPI) -> Path:
     """The sampling instants ``t_k^{i,j}`` of every link, as in the thesis's Figs 2.7, 3.3.
 
     One row per link (labelled ``"i←j"``, first link on top), a tick at each sampling instant
@@ -478,7 +458,7 @@ def plot_sampling_raster(result: SimulationResult, path: str | os.PathLike,
                 ("j a neighbour", kind_colour["neighbour"]))]
     _side_legend(fig, handles, [h.get_label() for h in handles])
     fig.suptitle(_title(result, f"Sampling instants, t ≤ {t_max:.4g} s"))
-    return _save(fig, path, dpi)
+    return save_png(fig, path, dpi)
 
 
 def _shade_switching(ax, switching, t_max):
@@ -504,7 +484,7 @@ def _shade_switching(ax, switching, t_max):
 
 # ---------------------------------------------------------------------- planar figures
 def plot_plane(result: SimulationResult, path: str | os.PathLike, *,
-               dpi: float = _DPI) -> Path:
+               dpi: float = DPI) -> Path:
     """Trajectories in the plane (m = 2) and the final formation.
 
     Draws each follower's path (coloured, hollow circle at the start, filled circle at the
@@ -576,7 +556,7 @@ def plot_plane(result: SimulationResult, path: str | os.PathLike, *,
     _side_legend(fig, [*markers, *handles], [h.get_label() for h in markers] + labels,
                  title=None if handles else f"followers 1..{N}")
     fig.suptitle(_title(result, what))
-    return _save(fig, path, dpi)
+    return save_png(fig, path, dpi)
 
 
 def _pair_distances(r, include_leader):
@@ -595,7 +575,7 @@ def _pair_distances(r, include_leader):
 
 
 def plot_distances(result: SimulationResult, path: str | os.PathLike, *,
-                   include_leader: bool = True, dpi: float = _DPI) -> tuple[float, float]:
+                   include_leader: bool = True, dpi: float = DPI) -> tuple[float, float]:
     """Pairwise inter-agent distances ``||r_a - r_b||`` over time, with the minimum marked.
 
     Every pair of agents (followers and, by default, the leader) is a thin line —
@@ -685,13 +665,13 @@ def plot_distances(result: SimulationResult, path: str | os.PathLike, *,
     ax.set_ylim(bottom=0.0)
     ax.grid(True, alpha=0.3)
     fig.suptitle(_title(result, "Inter-agent distances"))
-    _save(fig, path, dpi)
+    save_png(fig, path, dpi)
     return overall
 
 
 # ---------------------------------------------------------------------- all at once
 def write_all(result: SimulationResult, out_dir: str | os.PathLike, prefix: str = "", *,
-              dpi: float = _DPI) -> list[Path]:
+              dpi: float = DPI) -> list[Path]:
     """Write every applicable figure of ``result`` into ``out_dir`` (created if needed).
 
     The files are :data:`FILE_NAMES` with ``prefix`` prepended: positions, velocities,
@@ -730,65 +710,3 @@ def write_all(result: SimulationResult, out_dir: str | os.PathLike, prefix: str 
         plot_distances(result, target("distances"), dpi=dpi)
         written.append(target("distances"))
     return written
-
-
-def plot_validation_summary(rows, path, *, certified_rate=None, worst=10, dpi=_DPI):
-    """The summary figure of a validation: decay-rate histogram and the worst runs.
-
-    Parameters
-    ----------
-    rows : sequence of dict
-        The rows of a validation (:data:`sim_validate.validate.COLUMNS`): ``run``,
-        ``decay_rate``, ``final_error``, ``max_error``, ``passed``.
-    path : path
-        The PNG file; an SVG of the same figure is written beside it (same stem).
-    certified_rate : float, optional
-        The certified decay rate, drawn on the histogram.
-    worst : int
-        How many of the slowest runs the right panel lists.
-
-    Returns
-    -------
-    tuple of Path
-        The PNG and SVG files.
-    """
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-    from matplotlib.figure import Figure
-
-    rates = np.array([r["decay_rate"] for r in rows if r.get("decay_rate") is not None])
-    fig = Figure(figsize=(10.0, 4.2))
-    FigureCanvasAgg(fig)
-    left, right = fig.subplots(1, 2)
-    failed = sum(not r["passed"] for r in rows)
-    if rates.size:
-        left.hist(rates, bins=min(40, max(5, rates.size // 10)), color="tab:blue", alpha=0.8)
-        left.axvline(rates.min(), color="tab:red", lw=1, label=f"slowest run {rates.min():.3g}")
-    if certified_rate is not None:
-        left.axvline(certified_rate, color="black", ls="--", lw=1.2,
-                     label=f"certified {certified_rate:.3g}")
-    left.set_xlabel("decay rate of Σ‖e_i‖ (1/s)")
-    left.set_ylabel("runs")
-    left.set_title(f"{len(rows)} runs, {failed} failed")
-    if rates.size or certified_rate is not None:
-        left.legend(fontsize="small")
-    ranked = sorted((r for r in rows if r.get("decay_rate") is not None),
-                    key=lambda r: r["decay_rate"])[:worst]
-    if ranked:
-        labels = [f"run {r['run']}" for r in ranked]
-        right.barh(range(len(ranked)), [r["decay_rate"] for r in ranked],
-                   color=["tab:red" if not r["passed"] else "tab:orange" for r in ranked])
-        right.set_yticks(range(len(ranked)), labels, fontsize="small")
-        right.invert_yaxis()
-        right.set_xlabel("decay rate (1/s)")
-        right.set_title(f"the {len(ranked)} slowest runs (red: failed)")
-    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.9, wspace=0.3)
-    png = Path(path)
-    svg = png.with_suffix(".svg")
-    try:
-        with atomic_open(svg, "w") as fh:
-            fig.savefig(fh, format="svg")
-        with atomic_open(png, "wb") as fh:
-            fig.savefig(fh, dpi=dpi, format="png")
-    finally:
-        fig.clear()
-    return png, svg

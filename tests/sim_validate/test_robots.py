@@ -400,7 +400,7 @@ def test_distance_lower_bound_is_exact_for_a_straight_passage():
     """Relative motion r_ab(t) = (t - 1/2, 1) on [0, 1]: the end distances are sqrt(5/4), the
     true minimum 1 at t = 1/2.  With V = 1 (the relative speed) and A = 0, the bound
     sqrt(5/4 - 2 V² h²/8) = 1 is attained: the g'' bound 2V² is exact for straight motion."""
-    from sim_validate.robots import _distance_lower_bound
+    from sim_validate.robots.simulation import _distance_lower_bound
 
     d = np.full((1, 1), math.sqrt(1.25))
     V, A = np.ones((1, 1)), np.zeros((1, 1))
@@ -414,7 +414,7 @@ def test_distance_lower_bound_holds_on_circular_motion():
     """Two robots on circles (speeds 1 m/s, turn rate 0.8 rad/s, so accelerations 0.8 m/s²),
     sampled every 0.05 s: the bound is below the true minimum on a 100x finer grid and
     within G h²/8 of it."""
-    from sim_validate.robots import _distance_lower_bound
+    from sim_validate.robots.simulation import _distance_lower_bound
 
     def positions(t):
         a = np.stack([np.cos(0.8 * t), np.sin(0.8 * t)], -1) / 0.8
@@ -509,7 +509,12 @@ def test_doctests():
     import doctest
 
     from sim_validate import robot_scenarios, robots
+    from sim_validate.robots import kinematics, loop, result, scenario, settings, simulation
 
-    for module in (robots, robot_scenarios):
-        failures, tried = doctest.testmod(module)
-        assert failures == 0 and tried > 0, module.__name__
+    tried = {}
+    for module in (robots, kinematics, loop, result, scenario, settings, simulation,
+                   robot_scenarios):
+        failures, tried[module.__name__] = doctest.testmod(module)
+        assert failures == 0, module.__name__
+    assert tried["sim_validate.robot_scenarios"] > 0
+    assert sum(n for name, n in tried.items() if name.startswith("sim_validate.robots")) > 0

@@ -42,7 +42,15 @@ BENCH_LOOP = "A: [[0, 1], [0, -0.1]]\nB: [[0], [0.1]]\nK: [[-3.75, -11.5]]\ntau_
 
 
 def periodic_limit(system, hmax=5.0, steps=2000):
-    """First period h at which synchronous periodic sampling is no longer stable."""
+    """First period h on the grid ``hmax/steps, ..., hmax`` at which synchronous periodic
+    sampling of ``system`` (a :class:`synth.sampled.SampledDataSystem`) is no longer stable.
+
+    A labelled copy of ``tests/periodic_helpers.py::periodic_limit`` (a script cannot import
+    ``tests/``; synth has no such function for a general sampled-data system, only per
+    consensus block in :mod:`synth.splitloop`), through the lifted flow instead of the ZOH
+    monodromy; ``test_the_benchmark_script_has_the_same_periodic_limit`` in
+    ``tests/synth/test_certify.py`` checks that the two agree on the benchmark.
+    """
     n = system.n
     for h in np.linspace(hmax / steps, hmax, steps):
         if max(abs(np.linalg.eigvals(expm(system.flow * h)[:n, :n]))) >= 1:

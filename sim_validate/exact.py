@@ -21,9 +21,9 @@ the exact flow over a step ``s`` is
            - 2c̄λ [V_0 s^2/2 - θ^2 I_3 P_0].
 
 The double-integrator and observer blocks are defective (Jordan blocks), so no eigenvector
-decomposition is used: the ``φ_k`` are evaluated by a Taylor series (|z| < 1/2, upward
+decomposition is used: the ``φ_k`` are evaluated by a Taylor series (``|z| < 1/2``, upward
 recurrence ``φ_k = 1/k! + z φ_{k+1}``, which is stable there) or from ``expm1`` with the
-downward recurrence ``φ_{k+1} = (φ_k - 1/k!)/z`` (|z| >= 1/2).  They are accurate
+downward recurrence ``φ_{k+1} = (φ_k - 1/k!)/z`` (``|z| >= 1/2``).  They are accurate
 to a few ulps for every θ s, including the tiny θ that Theorem 24 certifies.
 
 A sample of link ``(i, j)`` touches one predictor only: ``p ← r̂'_ij - r'_j`` and, through the
@@ -78,68 +78,103 @@ DIVERGENCE_FACTOR = 1e10
 #: time costs 1 to 3 % of a run (measured on the default example and on random graphs).
 _RESUM_ROUNDS = 16
 
-_INV_FACT = [1.0 / math.factorial(k) for k in range(30)]
-#: Taylor terms of φ_4 for |z| < 1/2 (remainder < 2^-12/16! ≈ 1e-17, below an ulp of φ_4).
-_TAYLOR_TERMS = 12
 
+def _phi_series(z):
+    """``(e^z, φ_1, φ_2, φ_3, φ_4)`` by the Taylor series, for ``|z| < 1/2`` (float or array).
 
-def phi_functions(z):
-    """``(e^z, φ_1(z), φ_2(z), φ_3(z), φ_4(z))`` for a real ``z <= 0`` (pure Python floats).
-
-    For ``|z| < 1/2`` φ_4 is the Taylor polynomial of degree 11 (remainder below
-    ``2^-12 / 16! < 2e-17``, i.e. under an ulp of φ_4 >= 1/30), evaluated by Horner's rule and
-    recurred upward; otherwise ``φ_1 = expm1(z)/z`` is recurred downward (the cancellation there
-    costs at most ~50 ulps in φ_4, which enters the flow multiplied by ``θ² s⁴``).
+    φ_4 is the Taylor polynomial of degree 11 (remainder below ``2^-12 / 16! < 2e-17``, i.e.
+    under an ulp of ``φ_4 >= 1/30``), evaluated by Horner's rule, and
+    ``φ_k = 1/k! + z φ_{k+1}`` is recurred upward, which is stable for ``|z| < 1/2``.
     """
-    if z > -0.5:
-        p4 = (((((((((((7.647163731819816e-13
-            ) * z + 1.1470745597729725e-11
-            ) * z + 1.6059043836821613e-10
-            ) * z + 2.08767569878681e-09
-            ) * z + 2.505210838544172e-08
-            ) * z + 2.755731922398589e-07
-            ) * z + 2.7557319223985893e-06
-            ) * z + 2.48015873015873e-05
-            ) * z + 0.0001984126984126984
-            ) * z + 0.001388888888888889
-            ) * z + 0.008333333333333333
-            ) * z + 0.041666666666666664
-        p3 = 0.16666666666666666 + z * p4
-        p2 = 0.5 + z * p3
-        p1 = 1.0 + z * p2
-        return 1.0 + z * p1, p1, p2, p3, p4
-    em1 = math.expm1(z)
+    # Horner's rule on the coefficients 1/15!, 1/14!, ..., 1/4! of φ_4 (literals: this runs once
+    # per sampling event in run_exact; test_exact checks them against 1/k!)
+    p4 = (((((((((((7.647163731819816e-13
+        ) * z + 1.1470745597729725e-11
+        ) * z + 1.6059043836821613e-10
+        ) * z + 2.08767569878681e-09
+        ) * z + 2.505210838544172e-08
+        ) * z + 2.755731922398589e-07
+        ) * z + 2.7557319223985893e-06
+        ) * z + 2.48015873015873e-05
+        ) * z + 0.0001984126984126984
+        ) * z + 0.001388888888888889
+        ) * z + 0.008333333333333333
+        ) * z + 0.041666666666666664
+    p3 = 0.16666666666666666 + z * p4  # 1/3!
+    p2 = 0.5 + z * p3
+    p1 = 1.0 + z * p2
+    return 1.0 + z * p1, p1, p2, p3, p4
+
+
+def _phi_recurrence(z, em1, ez):
+    """``(e^z, φ_1, φ_2, φ_3, φ_4)`` from ``em1 = expm1(z)`` and ``ez = e^z``, for
+    ``|z| >= 1/2`` (float or array): ``φ_1 = expm1(z)/z``, ``φ_{k+1} = (φ_k - 1/k!)/z``.
+
+    The cancellation in the downward recurrence costs at most ~50 ulps in φ_4, which enters the
+    flow multiplied by ``θ² s⁴``.
+    """
     p1 = em1 / z
     p2 = (p1 - 1.0) / z
     p3 = (p2 - 0.5) / z
-    p4 = (p3 - 0.16666666666666666) / z
-    return math.exp(z), p1, p2, p3, p4
+    p4 = (p3 - 0.16666666666666666) / z  # 1/3!
+    return ez, p1, p2, p3, p4
 
 
 def phi_functions_array(z):
-    """Vectorised :func:`phi_functions` for an array ``z <= 0``."""
+    """``(e^z, φ_1(z), φ_2(z), φ_3(z), φ_4(z))``, ``φ_k(z) = Σ_n z^n/(n+k)!``, for ``z <= 0``.
+
+    The exponential-integrator functions of the exact flow, ``I_k(s) = s^k φ_k(-2θs)`` in the
+    closed form of the module notes, elementwise over an array: the Taylor series for
+    ``|z| < 1/2`` (:func:`_phi_series`), the downward recurrence from ``expm1`` otherwise
+    (:func:`_phi_recurrence`).  Accurate to a few ulps in ``e^z``, φ_1, φ_2 and to ~50 ulps in
+    φ_4 near ``|z| = 1/2``.
+
+    Parameters
+    ----------
+    z : array_like
+        Arguments ``z = -2θs <= 0``.
+
+    Returns
+    -------
+    tuple of five ndarray
+        ``e^z, φ_1, φ_2, φ_3, φ_4``, each of the shape of ``z``.
+
+    See Also
+    --------
+    phi_functions : the same at one ``z``, as Python floats (the per-event path of
+        :func:`run_exact`).
+
+    Examples
+    --------
+    >>> z = np.array([-1e-3, -2.0])
+    >>> q, p1, p2, p3, p4 = phi_functions_array(z)
+    >>> bool(np.allclose(q, np.exp(z)) and np.allclose(p1, np.expm1(z) / z))
+    True
+    """
     z = np.asarray(z, dtype=float)
     small = z > -0.5
-    zs = np.where(small, z, 0.0)
-    acc = np.full_like(z, _INV_FACT[_TAYLOR_TERMS + 3])
-    for n in range(_TAYLOR_TERMS - 2, -1, -1):
-        acc = acc * zs + _INV_FACT[n + 4]
-    s4 = acc
-    s3 = _INV_FACT[3] + zs * s4
-    s2 = 0.5 + zs * s3
-    s1 = 1.0 + zs * s2
+    series = _phi_series(np.where(small, z, 0.0))
     zl = np.where(small, -0.5, z)
-    em1 = np.expm1(zl)
-    l1 = em1 / zl
-    l2 = (l1 - 1.0) / zl
-    l3 = (l2 - 0.5) / zl
-    l4 = (l3 - _INV_FACT[3]) / zl
-    p1 = np.where(small, s1, l1)
-    p2 = np.where(small, s2, l2)
-    p3 = np.where(small, s3, l3)
-    p4 = np.where(small, s4, l4)
-    q = np.where(small, 1.0 + zs * s1, np.exp(zl))
-    return q, p1, p2, p3, p4
+    recurrence = _phi_recurrence(zl, np.expm1(zl), np.exp(zl))
+    return tuple(np.where(small, a, b) for a, b in zip(series, recurrence))
+
+
+def phi_functions(z):
+    """:func:`phi_functions_array` at one real ``z <= 0``, in Python floats (``math`` functions).
+
+    The same two formulas, without NumPy's per-call overhead: :func:`run_exact` calls it about
+    once per sampling event.
+
+    Examples
+    --------
+    >>> phi_functions(0.0) == (1.0, 1.0, 0.5, 1 / 6, 1 / 24)
+    True
+    >>> bool(np.allclose(phi_functions(-2.0), [a[0] for a in phi_functions_array([-2.0])]))
+    True
+    """
+    if z > -0.5:
+        return _phi_series(z)
+    return _phi_recurrence(z, math.expm1(z), math.exp(z))
 
 
 class ExactLog:
@@ -262,8 +297,12 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
     expm1, exp = math.expm1, math.exp
     c3 = 1.0 / 6.0
 
-    # advance_agent, sender_position and advance_link inline phi_functions (same formulas) for
-    # speed: each runs about once per sampling event.
+    # A deliberate second implementation: advance_agent, sender_position and advance_link
+    # inline the φ_k of _phi_series / _phi_recurrence (the formulas of phi_functions), each
+    # runs about once per sampling event and a function call there costs 7-9 % of a whole run
+    # (measured on the default example and on a random N = 100 graph); evaluating every step
+    # beforehand with phi_functions_array was 1.5 to 2 times slower.  tests/sim_validate/
+    # test_exact.py ties the inlined coefficients to _phi_series literal by literal.
     def advance_agent(i, t):
         s = t - at[i]
         if s <= 0.0:

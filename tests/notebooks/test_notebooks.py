@@ -12,10 +12,9 @@ import math
 from pathlib import Path
 
 import nbformat
-import numpy as np
 import pytest
 from nbclient import NotebookClient
-from scipy.linalg import expm
+from periodic_helpers import A_BENCH, B_BENCH, K_BENCH, periodic_limit, zoh_radius
 
 NOTEBOOKS = sorted((Path(__file__).resolve().parents[2] / "notebooks").glob("*.ipynb"))
 
@@ -80,20 +79,9 @@ def ordered(values):
 
 # ----------------------------------------------------------------------- independent recomputation
 def periodic_limit_benchmark():
-    """First h where x_{k+1} = (e^{Ah} + ∫_0^h e^{As}ds BK) x_k is not Schur (bisection)."""
-    A = np.array([[0.0, 1.0], [0.0, -0.1]])
-    BK = np.array([[0.0], [0.1]]) @ -np.array([[3.75, 11.5]])
-    M = np.block([[A, BK], [np.zeros((2, 4))]])
-
-    def radius(h):
-        E = expm(M * h)
-        return max(abs(np.linalg.eigvals(E[:2, :2] + E[:2, 2:])))
-
-    lo, hi = 1.0, 3.0          # stable at 1 s, unstable at 3 s
-    assert radius(lo) < 1 <= radius(hi)
-    while hi - lo > 1e-9:
-        lo, hi = ((lo + hi) / 2, hi) if radius((lo + hi) / 2) < 1 else (lo, (lo + hi) / 2)
-    return hi
+    """First unstable period of the ZOH benchmark, bisected to 1e-9 s (5e-10 relative at the
+    limit's 1.73 s): the upper end of :func:`periodic_helpers.periodic_limit`'s bracket."""
+    return periodic_limit(zoh_radius(A_BENCH, B_BENCH, K_BENCH), 3.0, 300, rtol=5e-10)[1]
 
 
 def _within_one_step(excess, step):

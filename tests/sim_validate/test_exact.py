@@ -14,7 +14,7 @@ from mpmath import expm1 as mp_expm1
 from mpmath import mp, mpf
 from scipy.linalg import expm
 
-from sim_validate.exact import phi_functions, phi_functions_array
+from sim_validate.exact import _phi_series, phi_functions, phi_functions_array
 from sim_validate.model import Gains
 from sim_validate.scenario import Scenario, random_initial_state
 from sim_validate.schedule import links_of, random_schedule, read_schedule_csv, synchronous_schedule
@@ -59,6 +59,51 @@ def test_phi_functions_against_mpmath():
             tol = (1e-15, 1e-15, 1e-15, 4e-15, 3e-14)[k]
             assert abs(scalar - ref) <= tol * abs(ref) + 1e-300, (z, k)
             assert abs(vector[k][n] - ref) <= tol * abs(ref) + 1e-300, (z, k)
+
+
+def test_phi_series_coefficients_are_inverse_factorials():
+    """The Horner literals of the Taylor branch are 1/4!, ..., 1/15! (and 1/3!), to the bit."""
+    literals = {c for c in _phi_series.__code__.co_consts if isinstance(c, float)}
+    assert {1.0 / math.factorial(k) for k in range(3, 16)} <= literals
+
+
+def test_run_exact_inlines_the_same_phi_coefficients():
+    """run_exact inlines the φ_k (a deliberate second implementation, for speed): every Horner
+    chain in its source carries _phi_series's coefficients in the same order, and its 1/3! is
+    the same float, so the copies cannot drift from the one formula."""
+    import ast
+    import inspect
+
+    import sim_validate.exact as exact
+
+    def chain(node):   # the float literals of a Horner chain ``((c * z + c') * z + ...)``
+        return [n.value for n in ast.walk(node)
+                if isinstance(n, ast.Constant) and isinstance(n.value, float)]
+
+    reference = [c for c in chain(ast.parse(inspect.getsource(exact._phi_series)))
+                 if c < 0.05]                      # the φ_4 polynomial: 1/15! ... 1/4!
+    assert len(reference) == 12
+    tree = ast.parse(inspect.getsource(exact.run_exact))
+    chains = [chain(n.value) for n in ast.walk(tree)
+              if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "p4"
+              and isinstance(n.value, ast.BinOp) and len(chain(n.value)) > 1]
+    assert len(chains) == 3                        # advance_agent, sender_position, advance_link
+    assert all(c == reference for c in chains), (chains, reference)
+
+
+def test_scalar_and_array_phi_share_the_formulas():
+    """phi_functions and phi_functions_array agree on both branches and at the switch
+    (z = -1/2 goes to the recurrence); the Taylor branch is the same arithmetic, to the bit."""
+    zs = np.array([0.0, -1e-12, -0.1, -0.4999999, -0.5, -0.5000001, -3.0, -700.0])
+    vector = phi_functions_array(zs)
+    for n, z in enumerate(zs):
+        scalar = phi_functions(float(z))
+        assert all(isinstance(x, float) for x in scalar)
+        for k in range(5):
+            if z > -0.5:
+                assert scalar[k] == vector[k][n], (z, k)
+            else:  # math.expm1 against np.expm1: a few ulps of phi_1, carried down
+                assert scalar[k] == pytest.approx(vector[k][n], rel=1e-13, abs=1e-300), (z, k)
 
 
 def test_agrees_with_reference_integrator_on_recorded_schedule(tmp_path):

@@ -1,10 +1,13 @@
 """Sampled-data certificates (synth certify / tune): benchmark, soundness, default example."""
 
+import importlib.util
 import json
+from pathlib import Path
 
 import control
 import numpy as np
 import pytest
+from periodic_helpers import A_BENCH, B_BENCH, K_BENCH, periodic_limit, zoh_radius
 from scipy.linalg import expm
 
 from synth import certify as certify_module
@@ -16,20 +19,11 @@ from synth.graph import Network
 from synth.netcert import certify_network
 from synth.sampled import consensus_components, consensus_loop, lift, zoh_loop
 
-A_BENCH = np.array([[0.0, 1.0], [0.0, -0.1]])
-B_BENCH = np.array([[0.0], [0.1]])
-K_BENCH = -np.array([[3.75, 11.5]])
-
 
 def periodic_limit_zoh(A, B, K, hmax=3.0, steps=6000):
-    """First h where x_{k+1} = (e^{Ah} + ∫_0^h e^{As} ds B K) x_k stops being stable."""
-    n = A.shape[0]
-    M = np.block([[A, B @ K], [np.zeros((n, n)), np.zeros((n, n))]])
-    for h in np.linspace(hmax / steps, hmax, steps):
-        E = expm(M * h)
-        if max(abs(np.linalg.eigvals(E[:n, :n] + E[:n, n:]))) >= 1:
-            return h
-    return np.inf
+    """First grid period at which the ZOH loop (A, B, K) stops being stable (the grid point,
+    not refined: the conservatism tests compare with a grid step of 5e-4 s)."""
+    return periodic_limit(zoh_radius(A, B, K), hmax, steps)[1]
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +41,20 @@ def test_benchmark_methods_in_order_of_conservatism(benchmark_limits):
     assert t["jensen"] == pytest.approx(0.869, abs=1e-2)
     assert t["jensen"] < t["wirtinger"] < t["looped"] < t["clock"] < periodic
     assert t["clock"] >= 1.6
+
+
+def test_the_benchmark_script_has_the_same_periodic_limit(monkeypatch):
+    """``benchmarks/bench_certify.py`` keeps its own copy of the periodic limit (a script cannot
+    import ``tests/``), through :mod:`synth.sampled`'s lifted flow: it finds the same first
+    unstable period on the same grid as the independent ZOH monodromy here."""
+    folder = Path(__file__).resolve().parents[2] / "benchmarks"
+    monkeypatch.syspath_prepend(str(folder))  # the script imports benchmarks/_common.py
+    spec = importlib.util.spec_from_file_location("bench_certify", folder / "bench_certify.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    system = zoh_loop(A_BENCH, B_BENCH, K_BENCH)
+    assert bench.periodic_limit(system, 3.0, 6000) == periodic_limit_zoh(A_BENCH, B_BENCH,
+                                                                         K_BENCH)
 
 
 def test_clock_grid_refinement(benchmark_limits):

@@ -11,36 +11,24 @@ import math
 
 import numpy as np
 import pytest
-import scipy.linalg
+from periodic_helpers import A_BENCH, B_BENCH, K_BENCH, periodic_limit, zoh_radius
 
 from synth.attack import attack
 from synth.lifted import certify_lifted, max_tau_lifted, verify_lifted
 from synth.sampled import zoh_loop
 
-BENCH = zoh_loop([[0, 1], [0, -0.1]], [[0], [0.1]], [[-3.75, -11.5]])
+BENCH = zoh_loop(A_BENCH, B_BENCH, K_BENCH)
+BENCH_RADIUS = zoh_radius(A_BENCH, B_BENCH, K_BENCH)
 
 
-def _radius(system, h):
-    n = system.n
-    return max(abs(np.linalg.eigvals(scipy.linalg.expm(system.flow * h)[:n, :n])))
-
-
-def _periodic_limit(system, hmax=6.0, steps=600):
-    """First unstable period on a grid, then bisection to 1e-9 relative."""
-    hs = np.linspace(hmax / steps, hmax, steps)
-    unstable = [h for h in hs if _radius(system, h) >= 1]
-    if not unstable:
-        return math.inf
-    hi = unstable[0]
-    lo = hi - hmax / steps
-    while hi - lo > 1e-9 * hi:
-        mid = (lo + hi) / 2
-        lo, hi = (mid, hi) if _radius(system, mid) < 1 else (lo, mid)
-    return lo
+def _periodic_limit(A, B, K, hmax=6.0, steps=600):
+    """The last stable period below the exact periodic limit (grid, then bisection to 1e-9
+    relative): the largest interval a sound certificate may reach."""
+    return periodic_limit(zoh_radius(A, B, K), hmax, steps, rtol=1e-9)[0]
 
 
 def test_benchmark_target():
-    exact = _periodic_limit(BENCH, 3.0, 300)
+    exact = _periodic_limit(A_BENCH, B_BENCH, K_BENCH, 3.0, 300)
     assert exact == pytest.approx(1.729414, rel=1e-6)
     tau, cert = max_tau_lifted(BENCH, hi=1.7)
     assert 1.7285 <= tau < exact  # the issue's target, and sound
@@ -51,7 +39,7 @@ def test_certified_decay_rate_bounds_periodic_sampling():
     cert = certify_lifted(BENCH, 1.5)
     rate = cert.values["decay_rate"]
     for h in np.linspace(0.05, 1.5, 30):
-        assert -math.log(_radius(BENCH, h)) / h >= rate * (1 - 1e-9)
+        assert -math.log(BENCH_RADIUS(h)) / h >= rate * (1 - 1e-9)
 
 
 def test_tampered_and_impossible_certificates_are_rejected():
@@ -78,7 +66,7 @@ def test_random_loops_never_beyond_the_exact_limit_or_an_attack(seed):
             break
     system = zoh_loop(A, B, K)
     tau, cert = max_tau_lifted(system, rel_tol=1e-3)
-    exact = _periodic_limit(system)
+    exact = _periodic_limit(A, B, K)
     if tau is None:
         pytest.skip("nothing certified")
     assert tau < exact
@@ -90,11 +78,12 @@ def test_random_loops_never_beyond_the_exact_limit_or_an_attack(seed):
 def test_interval_certificate_of_an_unstable_continuous_loop():
     """A + BK has eigenvalues 0.5 ± 1i; periodic sampling is stable for h in about
     [1.5, 1.86] (spectral radius 0.86 at 1.75 s) and unstable at 2 s (1.62)."""
-    system = zoh_loop([[-0.5, 2], [-1.5, 1]], [[0], [1]], [[0.5, 0.5]])
+    A, B, K = [[-0.5, 2], [-1.5, 1]], [[0], [1]], [[0.5, 0.5]]
+    system = zoh_loop(A, B, K)
     assert np.linalg.eigvals(system.A).real.max() > 0
     assert certify_lifted(system, 1.78, 1.72).certified
     assert not certify_lifted(system, 2.2, 1.8).certified
-    assert _radius(system, 2.0) > 1
+    assert zoh_radius(A, B, K)(2.0) > 1
 
 
 def test_one_clock_only():

@@ -53,65 +53,71 @@ achieved minimum (attained by the computed trajectory), its pair and instant, an
 lower bound.
 """
 
+import functools
 import itertools
-from dataclasses import dataclass
 
 import numpy as np
 
-from synth.collision import check_radii as _synth_check_radii
-from synth.exceptions import InputError
-
 from .exact import phi_functions, phi_functions_array
 from .exceptions import ScenarioError
+from .scenario import CollisionSettings, assumption_40_of, check_radii
 
 __all__ = ["check_radii", "potential", "gradient", "repulsion", "make_repulsion",
-           "pairwise_distances", "total_potential", "square_scenario", "THESIS_R", "THESIS_r",
-           "SQUARE_INITIAL", "SQUARE_OFFSETS", "CollisionSettings", "assumption_40_of",
+           "pairwise_distances", "total_potential", "square_scenario", "SQUARE_SCENARIO",
+           # read from SQUARE_SCENARIO on first use (module __getattr__)
+           "THESIS_R", "THESIS_r", "SQUARE_INITIAL", "SQUARE_OFFSETS",  # noqa: F822
+           "CollisionSettings", "assumption_40_of",
            "run_loop", "RepulsiveRun", "simulate_repulsive", "min_distance_report",
            "collision_report_exact", "collision_report_samples", "attach_report", "RTOL",
            "ATOL_FACTOR", "CERT_RTOL"]
 
-#: Detection radius R of §3.3.3 (m).
-THESIS_R = 2.0
-#: Safety radius r of §3.3.3 (m).
-THESIS_r = 0.25
-#: Initial states ``[x, y, vx, vy]`` of followers 1..4 in §3.3.3.
-SQUARE_INITIAL = ((-8.0, -5.5, 0.3, 0.1), (-6.0, 0.0, -0.2, 0.1), (-4.5, 5.0, 0.3, -0.1),
-                  (-6.0, 8.0, 0.2, 0.0))
-#: Square formation offsets f_{i,r} of §3.3.3.1.
-SQUARE_OFFSETS = ((6.0, 6.0), (6.0, -6.0), (-6.0, 6.0), (-6.0, -6.0))
+#: The embedded scenario that holds the data of §3.3.3.1 — graph, gains, sampling bounds,
+#: initial states, square offsets and the radii ``R``, ``r`` — their only source:
+#: :func:`square_scenario`, :data:`THESIS_R`, :data:`THESIS_r`, :data:`SQUARE_INITIAL` and
+#: :data:`SQUARE_OFFSETS` are read from it.
+SQUARE_SCENARIO = "thesis-fig-3.20-square-static"
+
+#: Module attributes read from :data:`SQUARE_SCENARIO` on first use (PEP 562): ``THESIS_R``,
+#: ``THESIS_r``, the detection and safety radii of §3.3.3 (m); ``SQUARE_INITIAL``, the initial
+#: states ``[x, y, vx, vy]`` of followers 1..4; ``SQUARE_OFFSETS``, the square formation
+#: offsets f_{i,r} of §3.3.3.1.
+_SQUARE_DATA = ("THESIS_R", "THESIS_r", "SQUARE_INITIAL", "SQUARE_OFFSETS")
 
 
-def check_radii(R, r):
-    """Validate the detection radius ``R`` and the safety radius ``r`` of (3.11).
+@functools.lru_cache(maxsize=1)
+def _square_file():
+    """The mapping in the scenario file of :data:`SQUARE_SCENARIO` (read once).
 
-    Parameters
-    ----------
-    R : float
-        Detection (sensing) radius of Assumption 38.
-    r : float
-        Radius of the safety disc around an agent.
-
-    Returns
-    -------
-    (float, float)
-        ``(R, r)`` as floats.
-
-    Raises
-    ------
-    ScenarioError
-        If a radius is not a finite number > 0, or if ``R <= 2r`` (the potential would then
-        have no repulsive region ``2r < ||r_ij|| < R``).
-
-    Examples
-    --------
-    >>> check_radii(2, 0.25)
-    (2.0, 0.25)
+    Read here rather than through :mod:`sim_validate.examples`, which imports this module (by
+    way of :mod:`sim_validate.scenario`).
     """
-    try:
-        return _synth_check_radii(R, r)
-    except InputError as exc:
-        raise ScenarioError(str(exc)) from None
+    from importlib import resources
+
+    from synth.graph import parse_text
+
+    name = f"{SQUARE_SCENARIO}.yaml"
+    text = resources.files("sim_validate").joinpath("data", "scenarios", name).read_text(
+        encoding="utf-8")
+    return parse_text(text, name)
+
+
+@functools.lru_cache(maxsize=1)
+def _square_data():
+    """The §3.3.3.1 data of :data:`_SQUARE_DATA`, from the file of :data:`SQUARE_SCENARIO`."""
+    data = _square_file()
+    R, r = check_radii(data["collision"]["R"], data["collision"]["r"])
+    initial = data["initial"]
+    return {"THESIS_R": R, "THESIS_r": r,
+            "SQUARE_INITIAL": tuple(tuple(float(x) for x in (*ri, *vi))
+                                    for ri, vi in zip(initial["r"], initial["v"])),
+            "SQUARE_OFFSETS": tuple(tuple(float(x) for x in row)
+                                    for row in data["formation"]["offsets"])}
+
+
+def __getattr__(name):
+    if name in _SQUARE_DATA:
+        return _square_data()[name]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _squared_norms(r_ij):
@@ -369,10 +375,12 @@ def total_potential(positions, R, r):
 def square_scenario(duration=15.0, seed=2, output_dt=0.01, leader_input=None):
     """The collision-avoidance scenario of §3.3.3.1: four followers forming a square.
 
-    Graph ``thesis-fig-3.18`` (0→1, 1→2, 2→3, 2→4, 3→4), θ = 10, λ = 0.6, c̄ = 1,
+    The data are those of the embedded scenario :data:`SQUARE_SCENARIO` (their only source):
+    graph ``thesis-fig-3.18`` (0→1, 1→2, 2→3, 2→4, 3→4), θ = 10, λ = 0.6, c̄ = 1,
     τ_m = 0.01 s, τ_M = 0.2 s, m = 2, the initial states :data:`SQUARE_INITIAL`, the offsets
     :data:`SQUARE_OFFSETS`, the leader stationary at the origin (or driven by
     ``leader_input``).  The observers start from zero estimates (the thesis does not say).
+    The scenario's ``collision`` section is dropped: the law is chosen when simulating.
     Simulate it with ``method="ode"`` and ``extra_acceleration=make_repulsion(THESIS_R,
     THESIS_r)`` for the control law (3.15), or with the default ``method="exact"`` for (3.7).
 
@@ -393,102 +401,20 @@ def square_scenario(duration=15.0, seed=2, output_dt=0.01, leader_input=None):
     -------
     Scenario
     """
-    from synth.examples import load_example
+    from .scenario import parse_scenario
+    from .signals import LeaderInput
 
-    from .model import Gains
-    from .scenario import Scenario
-    from .signals import Formation, LeaderInput
-
-    initial = np.array(SQUARE_INITIAL)
-    return Scenario([load_example("thesis-fig-3.18")], Gains(10.0, 0.6, 1.0), 0.01, 0.2,
-                    float(duration), float(output_dt), np.zeros(2), np.zeros(2),
-                    leader_input if leader_input is not None else LeaderInput.zero(),
-                    initial[:, :2], initial[:, 2:], seed=int(seed),
-                    formation=Formation.constant(np.array(SQUARE_OFFSETS)),
-                    name="thesis-sec-3.3.3-square",
-                    description="Square formation with collision avoidance, §3.3.3.1")
+    sc = parse_scenario(_square_file(), source=f"scenario {SQUARE_SCENARIO}",
+                        name=SQUARE_SCENARIO, seed=int(seed))
+    return sc.with_changes(duration=float(duration), output_dt=float(output_dt),
+                           leader_input=leader_input if leader_input is not None
+                           else LeaderInput.zero(),
+                           collision=None, name="thesis-sec-3.3.3-square",
+                           description="Square formation with collision avoidance, §3.3.3.1",
+                           thesis={})
 
 
 # ====================================================================== settings of a scenario
-@dataclass(frozen=True)
-class CollisionSettings:
-    """The ``collision`` section of a scenario: the law (3.15) and its radii.
-
-    Attributes
-    ----------
-    R, r : float
-        Detection radius (Assumption 38) and safety radius of (3.11), ``R > 2r > 0``.
-    repulsion : bool
-        Add the repulsion (3.14) to the formation law, as in (3.15) (default True); False
-        simulates (3.7) alone but still reports the inter-agent distances.
-    force : bool
-        Run even when Assumption 40 fails (the run is then flagged).
-    assumption_40 : synth.collision.Assumption40 or None
-        Filled in by :class:`~sim_validate.scenario.Scenario` from the scenario's initial state
-        and formation.
-    """
-
-    R: float
-    r: float
-    repulsion: bool = True
-    force: bool = False
-    assumption_40: object = None
-
-    def __post_init__(self):
-        R, r = check_radii(self.R, self.r)
-        object.__setattr__(self, "R", R)
-        object.__setattr__(self, "r", r)
-        for name in ("repulsion", "force"):
-            if not isinstance(getattr(self, name), (bool, np.bool_)):
-                raise ScenarioError(f"collision.{name} must be true or false, got "
-                                    f"{getattr(self, name)!r}")
-            object.__setattr__(self, name, bool(getattr(self, name)))
-
-    def as_dict(self):
-        """A JSON-ready dictionary."""
-        return {"R": self.R, "r": self.r, "repulsion": self.repulsion, "force": self.force,
-                "assumption_40": None if self.assumption_40 is None else
-                self.assumption_40.as_dict()}
-
-
-def assumption_40_of(sc):
-    """Assumption 40 for a scenario: initial positions, the leader's ``r0`` and the formation.
-
-    A constant formation is checked as it is, a circular one on a grid of one period
-    (:data:`synth.collision.PERIOD_SAMPLES` points; its desired distances do not change with
-    time, the grid only confirms it), a callable one on the same number of points over the
-    run, and "no formation" puts every follower on the leader (so the assumption fails).
-
-    Without ``collision.force`` the check is :func:`synth.collision.check_assumption_40`, whose
-    one-line error (the closest offending pair and its distance) becomes a
-    :class:`~sim_validate.exceptions.ScenarioError`; with it, the status is returned as is.
-
-    Returns
-    -------
-    synth.collision.Assumption40
-    """
-    from synth.collision import PERIOD_SAMPLES, assumption_40, check_assumption_40
-
-    col = sc.collision
-    N, m = sc.N, sc.m
-    form = sc.formation
-    if form.kind in ("none", "constant") or (form.kind == "circular"
-                                            and form.params["rate"] == 0):
-        grid, times = form.offsets(0.0, N, m)[0], None
-    else:
-        span = (2 * np.pi / abs(form.params["rate"]) if form.kind == "circular"
-                else sc.duration)
-        times = np.arange(PERIOD_SAMPLES) * (span / PERIOD_SAMPLES)
-        grid = form.offsets_many(times, N, m)[0]
-    check = assumption_40 if col.force else check_assumption_40
-    try:
-        return check(sc.r_init, sc.leader_r0, grid, col.R, times=times)
-    except InputError as exc:
-        hint = " (set collision.force: true to run anyway)" if str(exc).startswith(
-            "Assumption 40") else ""
-        raise ScenarioError(f"{exc}{hint}") from None
-
-
 # ============================================================= the repulsive loop (3.15), fast
 #: Relative tolerance of the DOP853 integration over the intervals where a pair may be within R.
 RTOL = 1e-10
@@ -536,40 +462,39 @@ def _leader_fn(leader_input, r0, v0, m):
     return lambda t: leader_input.trajectory(t, r0, v0)
 
 
-def _flow_coefficients(s, theta, a_gain, b_gain):
-    """Scalars of the exact flow of :mod:`sim_validate.exact` over a step ``s``.
+def _flow_terms(s, phi, theta, a_gain, b_gain):
+    """The entries of the exact flow of :mod:`sim_validate.exact` over a step ``s`` (scalars or
+    arrays of steps), from ``phi = (e^z, φ_1, ..., φ_4)`` at ``z = -2θs``.
 
-    Returns ``(C, link)``: ``C`` of shape (2, 5) maps a follower's ``[r', v', R, V, P]`` to
-    ``[r'(s), v'(s)]``; ``link = (c_rv, c_rp, c_vp, q)`` gives ``r̂' + c_rv v̂' + c_rp p``,
-    ``v̂' + c_vp p`` and ``q p``.  Same closed form as ``exact._agent_flow``.
+    Returns ``(rows, link)``: ``rows`` are the two rows of the (2, 5) map of a follower's
+    ``[r', v', R, V, P]`` to ``[r'(s), v'(s)]`` (the closed form of the module notes of
+    :mod:`sim_validate.exact`, with ``I_k = s^k φ_k``); ``link = (c_rv, c_rp, c_vp, q)`` gives
+    ``r̂' + c_rv v̂' + c_rp p``, ``v̂' + c_vp p`` and ``q p``.
     """
-    q, p1, p2, p3, p4 = phi_functions(-2.0 * theta * s)
+    q, p1, p2, p3, p4 = phi
     ss = s * s
     sss = ss * s
     I1, I2, I3, I4 = s * p1, ss * p2, sss * p3, sss * s * p4
     th2 = theta * theta
-    C = np.array([[1.0, s, -a_gain * ss / 2, -a_gain * sss / 6 - b_gain * ss / 2,
-                   a_gain * (2 * theta * I3 + th2 * I4) + b_gain * th2 * I3],
-                  [0.0, 1.0, -a_gain * s, -a_gain * ss / 2 - b_gain * s,
-                   a_gain * (2 * theta * I2 + th2 * I3) + b_gain * th2 * I2]])
-    return C, (s, -(2 * theta * I1 + th2 * I2), -th2 * I1, q)
+    rows = ((1.0, s, -a_gain * ss / 2, -a_gain * sss / 6 - b_gain * ss / 2,
+             a_gain * (2 * theta * I3 + th2 * I4) + b_gain * th2 * I3),
+            (0.0, 1.0, -a_gain * s, -a_gain * ss / 2 - b_gain * s,
+             a_gain * (2 * theta * I2 + th2 * I3) + b_gain * th2 * I2))
+    return rows, (s, -(2 * theta * I1 + th2 * I2), -th2 * I1, q)
+
+
+def _flow_coefficients(s, theta, a_gain, b_gain):
+    """:func:`_flow_terms` at one step ``s``: ``C`` of shape (2, 5) and the link scalars."""
+    rows, link = _flow_terms(s, phi_functions(-2.0 * theta * s), theta, a_gain, b_gain)
+    return np.array(rows), link
 
 
 def _flow_coefficients_many(s, theta, a_gain, b_gain):
-    """Vectorised :func:`_flow_coefficients`: ``C`` (K, 2, 5) and the link scalars (K,)."""
+    """:func:`_flow_terms` at many steps: ``C`` (K, 2, 5) and the link scalars (K,)."""
     s = np.asarray(s, dtype=float)
-    q, p1, p2, p3, p4 = phi_functions_array(-2.0 * theta * s)
-    ss = s * s
-    sss = ss * s
-    I1, I2, I3, I4 = s * p1, ss * p2, sss * p3, sss * s * p4
-    th2 = theta * theta
-    one, zero = np.ones_like(s), np.zeros_like(s)
-    C = np.stack([np.stack([one, s, -a_gain * ss / 2, -a_gain * sss / 6 - b_gain * ss / 2,
-                            a_gain * (2 * theta * I3 + th2 * I4) + b_gain * th2 * I3], -1),
-                  np.stack([zero, one, -a_gain * s, -a_gain * ss / 2 - b_gain * s,
-                            a_gain * (2 * theta * I2 + th2 * I3) + b_gain * th2 * I2], -1)],
-                 axis=1)
-    return C, (s, -(2 * theta * I1 + th2 * I2), -th2 * I1, q)
+    rows, link = _flow_terms(s, phi_functions_array(-2.0 * theta * s), theta, a_gain, b_gain)
+    C = np.stack([np.stack(np.broadcast_arrays(*row), -1) for row in rows], axis=1)
+    return C, link
 
 
 class _Pairs:
@@ -771,7 +696,8 @@ def run_loop(sc, model, schedule, R, r, repulsion=True):
 
     from .exact import DIVERGENCE_FACTOR
     from .exceptions import DivergenceError
-    from .simulate import event_arrays, problem_scale
+    from .scenario import problem_scale
+    from .schedule import event_arrays
 
     N, m, L = sc.N, sc.m, model.n_links
     Nm = N * m

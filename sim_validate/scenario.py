@@ -55,20 +55,117 @@ from pathlib import Path
 
 import numpy as np
 
+from synth.collision import check_radii as _synth_check_radii
 from synth.examples import resolve_graphs
 from synth.exceptions import InputError
 from synth.graph import read_data_file
 
-from .collision import CollisionSettings, assumption_40_of
 from .exceptions import ScenarioError
 from .model import Gains, LoopModel
 from .signals import Formation, LeaderInput
 
-__all__ = ["Scenario", "load_scenario", "parse_scenario", "random_initial_state", "problem_scale"]
+__all__ = ["Scenario", "load_scenario", "parse_scenario", "random_initial_state", "problem_scale",
+           "CollisionSettings", "assumption_40_of", "check_radii"]
 
 _TOP_KEYS = {"name", "description", "graph", "graphs", "gains", "sampling", "leader", "initial",
              "formation", "switching", "duration", "output_dt", "dimension", "thesis",
              "collision"}
+
+
+# ---------------------------------------------------------------------- the collision section
+def check_radii(R, r):
+    """:func:`synth.collision.check_radii` (``R > 2r > 0``, finite numbers; the radii of
+    (3.11)), raising :class:`~sim_validate.exceptions.ScenarioError` instead of its
+    :class:`~synth.exceptions.InputError` (same message).
+
+    Examples
+    --------
+    >>> check_radii(2, 0.25)
+    (2.0, 0.25)
+    """
+    try:
+        return _synth_check_radii(R, r)
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from exc
+
+
+@dataclass(frozen=True)
+class CollisionSettings:
+    """The ``collision`` section of a scenario: the law (3.15) and its radii.
+
+    Attributes
+    ----------
+    R, r : float
+        Detection radius (Assumption 38) and safety radius of (3.11), ``R > 2r > 0``.
+    repulsion : bool
+        Add the repulsion (3.14) to the formation law, as in (3.15) (default True); False
+        simulates (3.7) alone but still reports the inter-agent distances.
+    force : bool
+        Run even when Assumption 40 fails (the run is then flagged).
+    assumption_40 : synth.collision.Assumption40 or None
+        Filled in by :class:`~sim_validate.scenario.Scenario` from the scenario's initial state
+        and formation.
+    """
+
+    R: float
+    r: float
+    repulsion: bool = True
+    force: bool = False
+    assumption_40: object = None
+
+    def __post_init__(self):
+        R, r = check_radii(self.R, self.r)
+        object.__setattr__(self, "R", R)
+        object.__setattr__(self, "r", r)
+        for name in ("repulsion", "force"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ScenarioError(f"collision.{name} must be true or false, got "
+                                    f"{getattr(self, name)!r}")
+            object.__setattr__(self, name, bool(getattr(self, name)))
+
+    def as_dict(self):
+        """A JSON-ready dictionary."""
+        return {"R": self.R, "r": self.r, "repulsion": self.repulsion, "force": self.force,
+                "assumption_40": None if self.assumption_40 is None else
+                self.assumption_40.as_dict()}
+
+
+def assumption_40_of(sc):
+    """Assumption 40 for a scenario: initial positions, the leader's ``r0`` and the formation.
+
+    A constant formation is checked as it is, a circular one on a grid of one period
+    (:data:`synth.collision.PERIOD_SAMPLES` points; its desired distances do not change with
+    time, the grid only confirms it), a callable one on the same number of points over the
+    run, and "no formation" puts every follower on the leader (so the assumption fails).
+
+    Without ``collision.force`` the check is :func:`synth.collision.check_assumption_40`, whose
+    one-line error (the closest offending pair and its distance) becomes a
+    :class:`~sim_validate.exceptions.ScenarioError`; with it, the status is returned as is.
+
+    Returns
+    -------
+    synth.collision.Assumption40
+    """
+    from synth.collision import PERIOD_SAMPLES, assumption_40, check_assumption_40
+
+    col = sc.collision
+    N, m = sc.N, sc.m
+    form = sc.formation
+    if form.kind in ("none", "constant") or (form.kind == "circular"
+                                            and form.params["rate"] == 0):
+        grid, times = form.offsets(0.0, N, m)[0], None
+    else:
+        span = (2 * np.pi / abs(form.params["rate"]) if form.kind == "circular"
+                else sc.duration)
+        times = np.arange(PERIOD_SAMPLES) * (span / PERIOD_SAMPLES)
+        grid = form.offsets_many(times, N, m)[0]
+    check = assumption_40 if col.force else check_assumption_40
+    try:
+        return check(sc.r_init, sc.leader_r0, grid, col.R, times=times)
+    except InputError as exc:
+        hint = " (set collision.force: true to run anyway)" if str(exc).startswith(
+            "Assumption 40") else ""
+        raise ScenarioError(f"{exc}{hint}") from None
 
 
 @dataclass

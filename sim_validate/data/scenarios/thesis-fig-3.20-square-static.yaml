@@ -1,3 +1,6 @@
+# The only source of the data of §3.3.3.1: sim_validate.collision reads its graph, gains,
+# sampling, initial states, offsets and radii (square_scenario, SQUARE_INITIAL,
+# SQUARE_OFFSETS, THESIS_R, THESIS_r).
 name: thesis-fig-3.20-square-static
 description: "Square formation with collision avoidance (3.15), static leader; Figs 3.20-3.23"
 graph: thesis-fig-3.18

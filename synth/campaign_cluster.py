@@ -19,9 +19,12 @@ worker processes exit when their nanny's process does, so even a SIGKILLed campa
 process behind.
 """
 
+from __future__ import annotations
+
 import logging
 import signal
 import sys
+from collections.abc import Sequence
 
 __all__ = ["main", "RETRIES", "QUIET", "LEAN"]
 
@@ -66,7 +69,7 @@ def _start_forkserver(modules):
     forkserver.ensure_running()
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     workers = int(argv[0])
     _start_forkserver(argv[1:])

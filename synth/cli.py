@@ -24,8 +24,12 @@ after SIGINT/SIGTERM, 1 for an unexpected internal error.  Long computations dra
 line on stderr when it is a terminal (``--quiet`` turns it off).
 """
 
+from __future__ import annotations
+
+import argparse
 import os
 import sys
+from collections.abc import Sequence
 
 from . import __version__
 from .cliutil import (
@@ -53,7 +57,7 @@ _positive_float = positive_float
 _positive_int = positive_int
 
 
-def get_parser():
+def get_parser() -> argparse.ArgumentParser:
     """The :mod:`argparse` parser of ``synth``."""
     from .formulas import FORMULA_SETS
     from .omega import OMEGA_METHODS
@@ -823,7 +827,7 @@ def _cmd_examples(args, out):
     return 0
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """Run ``synth`` with ``argv`` (default ``sys.argv[1:]``) and return the exit status."""
     args = get_parser().parse_args(argv)
     return run_main("synth", args.handler, args)

@@ -2,11 +2,15 @@
 a parser whose errors are one line, argument types that refuse non-finite numbers, and the
 top-level error handling that maps exceptions onto exit statuses."""
 
+from __future__ import annotations
+
 import argparse
 import math
 import os
 import signal
 import sys
+from collections.abc import Callable
+from typing import NoReturn, TextIO
 
 from .exceptions import EXIT_INPUT, EXIT_NO_CERTIFICATE, SynthError
 
@@ -29,13 +33,13 @@ def _raise_terminated(signum, frame):
     raise Terminated()
 
 
-def add_quiet(parser):
+def add_quiet(parser: argparse.ArgumentParser) -> None:
     """Add ``--quiet`` (no progress line on a terminal) to a sub-command's parser."""
     parser.add_argument("--quiet", "-q", action="store_true",
                         help="draw no progress line on stderr (drawn only on a terminal anyway)")
 
 
-def add_engine_options(parser, what="tasks"):
+def add_engine_options(parser: argparse.ArgumentParser, what: str = "tasks") -> None:
     """Add ``--jobs N`` and ``--scheduler ADDRESS``: where a campaign's tasks run
     (:class:`synth.campaign.Engine`)."""
     parser.add_argument("--jobs", type=positive_int, default=None, metavar="N",
@@ -47,7 +51,7 @@ def add_engine_options(parser, what="tasks"):
                         "(default: $DASK_SCHEDULER_ADDRESS when set)")
 
 
-def add_campaign_options(parser, what, writes):
+def add_campaign_options(parser: argparse.ArgumentParser, what: str, writes: str) -> None:
     """:func:`add_engine_options` plus ``--out DIR`` / ``--resume DIR`` (see
     :func:`campaign_folder`); ``writes`` says what lands in DIR besides the rows."""
     add_engine_options(parser, what)
@@ -60,7 +64,7 @@ def add_campaign_options(parser, what, writes):
                         "are kept)")
 
 
-def campaign_folder(args, what):
+def campaign_folder(args: argparse.Namespace, what: str) -> str | None:
     """The folder ``--out`` or ``--resume`` names (None without either; not both)."""
     if args.out is not None and args.resume is not None:
         from .exceptions import InputError
@@ -73,11 +77,11 @@ def campaign_folder(args, what):
 class Parser(argparse.ArgumentParser):
     """An argument parser whose errors are a single line (no usage dump), exit status 2."""
 
-    def error(self, message):
+    def error(self, message: str) -> NoReturn:
         self.exit(EXIT_INPUT, f"{self.prog}: error: {message}\n")
 
 
-def finite_float(text):
+def finite_float(text: str) -> float:
     """argparse type: a finite float."""
     try:
         value = float(text)
@@ -88,7 +92,7 @@ def finite_float(text):
     return value
 
 
-def positive_float(text):
+def positive_float(text: str) -> float:
     """argparse type: a finite float > 0."""
     value = finite_float(text)
     if value <= 0:
@@ -106,17 +110,18 @@ def _integer(text, minimum):
     return value
 
 
-def positive_int(text):
+def positive_int(text: str) -> int:
     """argparse type: an integer >= 1."""
     return _integer(text, 1)
 
 
-def nonnegative_int(text):
+def nonnegative_int(text: str) -> int:
     """argparse type: an integer >= 0."""
     return _integer(text, 0)
 
 
-def run_main(prog, handler, args):
+def run_main(prog: str, handler: Callable[[argparse.Namespace, TextIO], int],
+             args: argparse.Namespace) -> int:
     """Run ``handler(args, sys.stdout)``; map errors onto one line and an exit status.
 
     :class:`~synth.exceptions.SynthError` gives its ``exit_code`` (2 bad input, 3 no

@@ -20,7 +20,19 @@ input              definition
 =================  ==========================================================
 """
 
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import TYPE_CHECKING, Any
+
 from .formulas import get_formula_set
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from .formulas import FormulaSet
+    from .graph import Network
+    from .riccati import ObserverControllerMatrices
 
 __all__ = [
     "CONSTANT_NAMES",
@@ -42,23 +54,24 @@ CONSTANT_NAMES = ("k1", "k2", "k3", "k4", "k5", "k6",
 CBAR_FACTOR = 1.001
 
 
-def network_inputs(network):
+def network_inputs(network: Network) -> dict[str, float]:
     """``N``, ``h_max`` (2.16) and ``H_norm`` of a :class:`~synth.graph.Network`."""
     return {"N": network.N, "h_max": network.h_max, "H_norm": network.H_norm()}
 
 
-def matrix_inputs(matrices):
+def matrix_inputs(matrices: ObserverControllerMatrices) -> dict[str, float]:
     """Eigenvalues and norms of :class:`~synth.riccati.ObserverControllerMatrices`."""
     return matrices.eigen_summary()
 
 
-def omega_inputs(omega, rho):
+def omega_inputs(omega: np.ndarray, rho: float) -> dict[str, float]:
     """``omega_max``, ``omega_min``, ``rho`` of (2.13)–(2.15) for a diagonal ``omega``."""
     return {"omega_max": float(max(omega)), "omega_min": float(min(omega)), "rho": float(rho)}
 
 
-def compute_constants(inputs, formulas=None, targets=CONSTANT_NAMES + (
-        "epsilon_star", "varrho", "varrho_bar", "cbar_min")):
+def compute_constants(inputs: Mapping[str, Any], formulas: str | FormulaSet | None = None,
+                      targets: Sequence[str] = CONSTANT_NAMES + (
+        "epsilon_star", "varrho", "varrho_bar", "cbar_min")) -> dict[str, Any]:
     """Evaluate the constants of Appendix A with a formula set.
 
     Parameters
@@ -77,7 +90,10 @@ def compute_constants(inputs, formulas=None, targets=CONSTANT_NAMES + (
     return get_formula_set(formulas).evaluate(targets, inputs)
 
 
-def epsilon_star_objective(fixed_inputs, formulas=None, cbar=None, cbar_factor=CBAR_FACTOR):
+def epsilon_star_objective(fixed_inputs: Mapping[str, Any],
+                           formulas: str | FormulaSet | None = None, cbar: float | None = None,
+                           cbar_factor: float = CBAR_FACTOR,
+                           ) -> Callable[[np.ndarray, float], float]:
     """The objective ``(omega, rho) -> ε*`` that Ω is chosen to maximise.
 
     ``λ_max = ε* θ_max`` (2.21) and θ_max (2.20) does not depend on Ω, so maximising ε* makes

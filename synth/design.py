@@ -27,11 +27,21 @@ The card's simulation check is a *validator*: a callable registered under the en
 says so and reports the certificates alone.
 """
 
+from __future__ import annotations
+
 import math
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from .exceptions import CertificateError
+
+if TYPE_CHECKING:
+    from .examples import Example, Sampling
+    from .graph import Network
+    from .progress import Progress
+    from .theorem24 import Theorem24Result
 
 __all__ = ["DesignCard", "GainRow", "ValidationRequest", "design_card", "find_validator",
            "card_status", "decay_time",
@@ -66,10 +76,10 @@ class GainRow:
     certificate: object
 
     @property
-    def certified(self):
+    def certified(self) -> bool:
         return bool(self.certificate.certified)
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         c = self.certificate
         return {"role": self.role, "gains": dict(self.gains), "certified": c.certified,
                 "method": c.method, "margin": c.margin, "decay_rate": c.decay_rate,
@@ -146,7 +156,7 @@ class DesignCard:
     validation_note: str = ""
     seconds: float = 0.0
 
-    def certified_dict(self):
+    def certified_dict(self) -> dict[str, Any] | None:
         """The ``certified`` object of ``synth gains --json`` (``None`` when nothing is)."""
         row = self.recommended
         if row is None:
@@ -159,7 +169,7 @@ class DesignCard:
                                 "and checked negative definite with a relative margin >= 1e-9",
                 "simulation": self.validation}
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         return {"sampling": self.sampling.as_dict(), "method": self.method,
                 "rows": [r.as_dict() for r in self.rows],
                 "recommended": None if self.recommended is None else self.recommended.as_dict(),
@@ -170,7 +180,7 @@ class DesignCard:
                 "simulation_note": self.validation_note}
 
 
-def find_validator(name=None):
+def find_validator(name: str | None = None) -> Callable[..., Any] | None:
     """The simulation validator registered under :data:`VALIDATOR_GROUP` (or ``None``).
 
     Parameters
@@ -191,9 +201,12 @@ def _step(progress, desc):
         progress.describe(desc)
 
 
-def design_card(network, sampling, example=None, method="auto",
-                budget=DEFAULT_TUNE_BUDGET, time_limit=None, runs=DEFAULT_RUNS, seed=0,
-                validator="default", analytic=None, progress=None):
+def design_card(network: Network, sampling: Sampling, example: Example | None = None,
+                method: str = "auto", budget: int = DEFAULT_TUNE_BUDGET,
+                time_limit: float | None = None, runs: int = DEFAULT_RUNS, seed: int = 0,
+                validator: Callable[..., Any] | str | None = "default",
+                analytic: Theorem24Result | None = None,
+                progress: Progress | None = None) -> DesignCard:
     """Certify the thesis's gains, tune a certified triple and check the best by simulation.
 
     Parameters
@@ -265,7 +278,7 @@ def design_card(network, sampling, example=None, method="auto",
     return card
 
 
-def card_status(card):
+def card_status(card: DesignCard) -> int:
     """Exit status of ``synth gains`` for a card: 0 when a certified triple is recommended and
     its simulation check (if one ran) passed, 3 otherwise (not certified, or a failed run)."""
     if card.recommended is None:
@@ -275,7 +288,7 @@ def card_status(card):
     return 0
 
 
-def decay_time(rate):
+def decay_time(rate: float) -> tuple[float, float] | None:
     """``(seconds, years)`` of the time constant ``1/rate`` (``None`` for a zero rate)."""
     if not rate or not math.isfinite(rate) or rate <= 0:
         return None

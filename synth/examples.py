@@ -8,12 +8,16 @@ The default example is :data:`DEFAULT_EXAMPLE`, the ten-follower network of Figu
 ``tau_M = 0.1 s``.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 from .exceptions import InputError
-from .graph import load_graph_file, parse_graph_dict, parse_text
+from .graph import Network, load_graph_file, parse_graph_dict, parse_text
 
 __all__ = [
     "Example",
@@ -134,7 +138,7 @@ EXAMPLE_SETS = {
 DEFAULT_EXAMPLE = "thesis-fig-2.3"
 
 
-def get_example(name):
+def get_example(name: str) -> Example:
     """Return the :class:`Example` called ``name`` or raise :class:`InputError`."""
     try:
         return EXAMPLES[name]
@@ -144,20 +148,20 @@ def get_example(name):
         ) from None
 
 
-def example_text(name):
+def example_text(name: str) -> str:
     """The graph file of example ``name``, as text."""
     get_example(name)
     return resources.files("synth").joinpath("data", f"{name}.json").read_text(encoding="utf-8")
 
 
-def load_example(name):
+def load_example(name: str) -> Network:
     """Load the embedded example ``name`` as a :class:`~synth.graph.Network`."""
     text = example_text(name)
     source = f"example {name}"
     return parse_graph_dict(parse_text(text, f"{name}.json"), source=source, name=name)
 
 
-def resolve_graphs(spec):
+def resolve_graphs(spec: str) -> list[tuple[Network, Example | None]]:
     """Resolve a GRAPH argument: a file path, an example name, or an example-set name.
 
     Returns
@@ -202,17 +206,18 @@ class Sampling:
     tau_m_source: str
     tau_M_source: str
 
-    def describe(self):
+    def describe(self) -> str:
         """One line for reports: ``tau_m = 0.01 s (example thesis-fig-2.3), tau_M = ...``."""
         return (f"tau_m = {self.tau_m:g} s ({self.tau_m_source}), tau_M = {self.tau_M:g} s "
                 f"({self.tau_M_source})")
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         return {"tau_m": self.tau_m, "tau_M": self.tau_M, "tau_m_source": self.tau_m_source,
                 "tau_M_source": self.tau_M_source}
 
 
-def resolve_sampling(graphs, tau_M=None, tau_m=None):
+def resolve_sampling(graphs: Sequence[tuple[Network, Example | None]], tau_M: float | None = None,
+                     tau_m: float | None = None) -> Sampling:
     """The one rule every command uses for (τ_m, τ_M) of (2.12).
 
     * ``τ_M``: the value given (``--tau-M``); otherwise the embedded examples' own value

@@ -11,11 +11,15 @@ Every file the three packages write goes through this module:
   infinity in a result is a bug to surface, never a value to write (JSON has no such numbers).
 """
 
+from __future__ import annotations
+
 import contextlib
 import json
 import os
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
+from typing import IO, Any
 
 from .exceptions import InternalError
 
@@ -27,7 +31,8 @@ TEMP_PREFIX = ".tmp-"
 
 
 @contextlib.contextmanager
-def atomic_open(path, mode="w", encoding="utf-8", newline=None):
+def atomic_open(path: str | os.PathLike[str], mode: str = "w", encoding: str = "utf-8",
+                newline: str | None = None) -> Iterator[IO[Any]]:
     """Open ``path`` for writing so that it appears only complete (a context manager).
 
     Parameters
@@ -66,18 +71,18 @@ def _umask():
     return mask
 
 
-def atomic_write_text(path, text, encoding="utf-8"):
+def atomic_write_text(path: str | os.PathLike[str], text: str, encoding: str = "utf-8") -> None:
     """Write ``text`` to ``path`` atomically (see :func:`atomic_open`)."""
     with atomic_open(path, "w", encoding=encoding) as fh:
         fh.write(text)
 
 
-def dumps_json(obj, indent=2, **kwargs):
+def dumps_json(obj: Any, indent: int | None = 2, **kwargs: Any) -> str:
     """``json.dumps`` with ``allow_nan=False`` (raises ``ValueError`` on NaN or infinity)."""
     return json.dumps(obj, indent=indent, allow_nan=False, **kwargs)
 
 
-def write_json(path, obj, indent=2):
+def write_json(path: str | os.PathLike[str], obj: Any, indent: int | None = 2) -> None:
     """Write ``obj`` as JSON to ``path``, atomically and without NaN or infinity.
 
     The text is serialised first, so a value JSON cannot hold raises before anything is

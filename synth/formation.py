@@ -20,9 +20,12 @@ schema (``synth`` may not import ``sim_validate``), tied to ``sim_validate.scena
 ``tests/synth/test_formation.py`` (the same kind, radius and rate on every embedded scenario).
 """
 
+from __future__ import annotations
+
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,7 +47,7 @@ class FormationSpec:
     description: str
 
     @property
-    def time_varying(self):
+    def time_varying(self) -> bool:
         return self.kind == "circular"
 
 
@@ -54,7 +57,7 @@ def _number(value, name, where):
     return float(value)
 
 
-def parse_formation(spec, N, where=""):
+def parse_formation(spec: dict[str, Any] | None, N: int, where: str = "") -> FormationSpec:
     """A :class:`FormationSpec` from a scenario's ``formation`` mapping (None: no formation)."""
     if spec is None:
         return FormationSpec("none", N, "none")
@@ -87,7 +90,7 @@ def parse_formation(spec, N, where=""):
                      "none)")
 
 
-def read_formation_file(path, N):
+def read_formation_file(path: str | Path, N: int) -> FormationSpec:
     """The formation of a scenario file (its ``formation`` mapping), or of a file holding only
     that mapping (a top-level ``kind``)."""
     from .graph import read_data_file

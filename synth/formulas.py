@@ -19,9 +19,12 @@ Inputs supplied by the pipeline
 ``lam`` and ``delta0``; for a switching set also ``omega_set``, ``omega_max_set``, ``rho_set``.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import ItemsView, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -85,7 +88,7 @@ class FormulaSet:
     description : str
     """
 
-    def __init__(self, name, formulas, description=""):
+    def __init__(self, name: str, formulas: Iterable[Formula], description: str = "") -> None:
         self.name = name
         self.description = description
         self._formulas = {f.name: f for f in formulas}
@@ -99,10 +102,11 @@ class FormulaSet:
     def __iter__(self):
         return iter(self._formulas)
 
-    def items(self):
+    def items(self) -> ItemsView[str, Formula]:
         return self._formulas.items()
 
-    def replace(self, name, formulas, description=""):
+    def replace(self, name: str, formulas: Iterable[Formula],
+                description: str = "") -> FormulaSet:
         """A new set equal to this one except for ``formulas`` (each replaces its namesake)."""
         merged = dict(self._formulas)
         for f in formulas:
@@ -111,11 +115,11 @@ class FormulaSet:
             merged[f.name] = f
         return FormulaSet(name, merged.values(), description)
 
-    def differences(self, other):
+    def differences(self, other: FormulaSet) -> list[str]:
         """Names of the quantities whose formula differs from ``other``'s."""
         return [k for k in self._formulas if self._formulas[k] != other._formulas.get(k)]
 
-    def evaluate(self, targets, given):
+    def evaluate(self, targets: Iterable[str], given: Mapping[str, Any]) -> dict[str, Any]:
         """Evaluate ``targets`` (and whatever they depend on) from the ``given`` inputs.
 
         Parameters
@@ -311,7 +315,8 @@ FORMULA_SETS = {"thesis": THESIS, "corrected": CORRECTED}
 DEFAULT_FORMULAS = "corrected"
 
 
-def formula_differences(values, formulas, other="thesis"):
+def formula_differences(values: Mapping[str, Any], formulas: str | FormulaSet | None,
+                        other: str | FormulaSet = "thesis") -> list[dict[str, Any]]:
     """Quantities whose formula differs between ``formulas`` and ``other``, with both values.
 
     ``values`` holds the inputs (and results) of ``formulas``; ``other`` is evaluated on the
@@ -350,7 +355,7 @@ def _derived(name, changed, formula_set):
     return False
 
 
-def register_formula_set(formula_set, default=False):
+def register_formula_set(formula_set: FormulaSet, default: bool = False) -> FormulaSet:
     """Register ``formula_set`` under its name (and make it the default if asked)."""
     global DEFAULT_FORMULAS
     FORMULA_SETS[formula_set.name] = formula_set
@@ -359,7 +364,7 @@ def register_formula_set(formula_set, default=False):
     return formula_set
 
 
-def get_formula_set(name=None):
+def get_formula_set(name: str | FormulaSet | None = None) -> FormulaSet:
     """Return the formula set called ``name`` (the default when ``None``).
 
     Raises

@@ -28,15 +28,20 @@ References
    SIAM, 1994.
 """
 
+from __future__ import annotations
+
 import json
 import math
 import numbers
 from collections import deque
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
+from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import GraphError, InputError
 from .validation import is_integer as _is_int
@@ -78,7 +83,8 @@ class Network:
     constructor assumes validated arrays.  The network is immutable.
     """
 
-    def __init__(self, senders, receivers, weights, pinning, name=None, source=None):
+    def __init__(self, senders: ArrayLike, receivers: ArrayLike, weights: ArrayLike,
+                 pinning: ArrayLike, name: str | None = None, source: str | None = None) -> None:
         self._senders = np.asarray(senders, dtype=np.int64)
         self._receivers = np.asarray(receivers, dtype=np.int64)
         self._weights = np.asarray(weights, dtype=float)
@@ -95,7 +101,9 @@ class Network:
 
     # ------------------------------------------------------------------ constructors
     @classmethod
-    def from_edges(cls, followers, edges, leader, weights=None, name=None, *, source=None):
+    def from_edges(cls, followers: int, edges: Sequence[Sequence[int]], leader: Sequence[int],
+                   weights: Sequence[float] | None = None, name: str | None = None, *,
+                   source: str | None = None) -> Network:
         """Build a network from an edge list.
 
         Parameters
@@ -129,7 +137,8 @@ class Network:
         return net
 
     @classmethod
-    def from_matrices(cls, adjacency, pinning, name=None, *, source=None):
+    def from_matrices(cls, adjacency: ArrayLike, pinning: ArrayLike, name: str | None = None, *,
+                      source: str | None = None) -> Network:
         """Build a network from ``adjacency[i][j] = a_ij`` and the pinning vector ``b``.
 
         Raises
@@ -191,7 +200,8 @@ class Network:
         return net
 
     @classmethod
-    def from_networkx(cls, G, leader=0, weight="weight", name=None):
+    def from_networkx(cls, G: Any, leader: Any = 0, weight: str | None = "weight",
+                      name: str | None = None) -> Network:
         """Build a network from a :class:`networkx.DiGraph`.
 
         An edge ``u -> v`` means ``v`` receives ``u``'s position.  The node ``leader`` is the
@@ -244,88 +254,88 @@ class Network:
 
     # ------------------------------------------------------------------ basic data
     @property
-    def N(self):
+    def N(self) -> int:
         """Number of followers."""
         return self._pinning.size
 
     @property
-    def n_edges(self):
+    def n_edges(self) -> int:
         """Number of follower-to-follower edges."""
         return self._senders.size
 
     @property
-    def label(self):
+    def label(self) -> str | None:
         """The source (file or example) when known, else the name: used in messages."""
         return self.source or self.name
 
     @property
-    def pinning(self):
+    def pinning(self) -> NDArray[np.float64]:
         """The pinning vector ``b`` (read-only array, shape (N,))."""
         return self._pinning
 
     @property
-    def pinned(self):
+    def pinned(self) -> list[int]:
         """The followers (1-based) that receive the leader's position."""
         return [int(i) + 1 for i in np.flatnonzero(self._pinning > 0)]
 
     @property
-    def edges(self):
+    def edges(self) -> list[tuple[int, int, float]]:
         """The edges as 1-based ``(j, i, a_ij)`` triples, follower ``i`` receiving from ``j``."""
         return [
             (int(j) + 1, int(i) + 1, float(w))
             for j, i, w in zip(self._senders, self._receivers, self._weights)
         ]
 
-    def in_neighbours(self, i):
+    def in_neighbours(self, i: int) -> list[int]:
         """Followers (1-based) whose positions follower ``i`` (1-based) receives."""
         mask = self._receivers == i - 1
         return sorted(int(j) + 1 for j in self._senders[mask])
 
     @property
-    def is_weighted(self):
+    def is_weighted(self) -> bool:
         """True when some weight or pinning gain differs from 1."""
         return bool(np.any(self._weights != 1.0) or np.any(self._pinning[self._pinning > 0] != 1))
 
     # ------------------------------------------------------------------ matrices
     @property
-    def A_sparse(self):
+    def A_sparse(self) -> sps.csr_matrix:
         """Adjacency matrix ``A = [a_ij]`` (CSR)."""
         return self._A
 
     @property
-    def H_sparse(self):
+    def H_sparse(self) -> sps.csr_matrix:
         """``H = L + B`` (CSR)."""
         degree = np.asarray(self._A.sum(axis=1)).ravel()
         return (sps.diags(degree + self._pinning) - self._A).tocsr()
 
     @property
-    def A(self):
+    def A(self) -> NDArray[np.float64]:
         """Adjacency matrix ``A`` as a dense array, shape (N, N)."""
         return self._A.toarray()
 
     @property
-    def L(self):
+    def L(self) -> NDArray[np.float64]:
         """Laplacian ``L = D - A`` of the follower graph (dense)."""
         degree = np.asarray(self._A.sum(axis=1)).ravel()
         return np.diag(degree) - self.A
 
     @property
-    def B(self):
+    def B(self) -> NDArray[np.float64]:
         """Pinning matrix ``B = diag(b)`` (dense)."""
         return np.diag(self._pinning)
 
     @property
-    def H(self):
+    def H(self) -> NDArray[np.float64]:
         """``H = L + B`` (dense), the matrix of Lemma 18 and (2.13)–(2.16)."""
         return self.L + self.B
 
     @property
-    def h_max(self):
+    def h_max(self) -> float:
         """``h_max = max_ij |H_ij|`` of (2.16)."""
         H = self.H_sparse
         return float(abs(H).max())
 
-    def H_norm(self):
+    def H_norm(self) -> float:
         """Spectral norm ``||H||_2`` (used in k1 of (A.13)).
 
         Dense SVD up to :data:`DENSE_LIMIT` followers, a sparse Lanczos SVD beyond.
@@ -337,7 +347,7 @@ class Network:
         return float(value[0])
 
     # ------------------------------------------------------------------ checks
-    def unreachable_followers(self):
+    def unreachable_followers(self) -> list[int]:
         """Followers (1-based) that no directed path from the leader reaches."""
         out = [[] for _ in range(self.N)]
         for j, i in zip(self._senders, self._receivers):
@@ -353,11 +363,11 @@ class Network:
                     queue.append(i)
         return [int(i) + 1 for i in np.flatnonzero(~seen)]
 
-    def has_spanning_tree(self):
+    def has_spanning_tree(self) -> bool:
         """Assumption 19: the graph with the leader has a directed spanning tree rooted at 0."""
         return not self.unreachable_followers()
 
-    def check_spanning_tree(self):
+    def check_spanning_tree(self) -> None:
         """Raise :class:`GraphError` naming the followers the leader cannot reach."""
         missing = self.unreachable_followers()
         if missing:
@@ -368,7 +378,7 @@ class Network:
                 f"the leader cannot reach follower{'s' if len(missing) > 1 else ''} {shown}{more}"
             )
 
-    def semipositivity_vector(self):
+    def semipositivity_vector(self) -> NDArray[np.float64] | None:
         """``x = H^{-1} 1``, the semipositivity witness of Lemma 18, or ``None`` if singular."""
         try:
             lu = spla.splu(self.H_sparse.tocsc())
@@ -380,7 +390,7 @@ class Network:
             return None
         return x
 
-    def is_nonsingular_M_matrix(self):
+    def is_nonsingular_M_matrix(self) -> bool:
         """Lemma 18: whether ``H`` is a nonsingular M-matrix.
 
         ``H`` is a Z-matrix by construction; it is a nonsingular M-matrix iff ``x = H^{-1} 1``
@@ -397,7 +407,7 @@ class Network:
         return True
 
     # ------------------------------------------------------------------ conversions
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """The graph-file form (edge list, with weights only when some differ from 1)."""
         if np.any((self._pinning != 0) & (self._pinning != 1)):
             return {"name": self.name, "adjacency": self.A.tolist(),
@@ -412,7 +422,7 @@ class Network:
             data["weights"] = self._weights.tolist()
         return data
 
-    def to_networkx(self):
+    def to_networkx(self) -> Any:
         """A :class:`networkx.DiGraph` with the leader as node 0 and followers 1..N."""
         import networkx as nx
 
@@ -424,7 +434,7 @@ class Network:
             G.add_edge(0, int(i) + 1, weight=float(self._pinning[i]))
         return G
 
-    def summary(self):
+    def summary(self) -> dict[str, Any]:
         """A dictionary describing the network (used by reports)."""
         return {
             "name": self.name,
@@ -440,7 +450,8 @@ class Network:
                 f"pinned={self.pinned})")
 
 
-def parse_graph_dict(data, source="graph", name=None):
+def parse_graph_dict(data: dict[str, Any], source: str = "graph",
+                     name: str | None = None) -> Network:
     """Build a :class:`Network` from the dictionary form of a graph file.
 
     Parameters
@@ -485,7 +496,7 @@ def parse_graph_dict(data, source="graph", name=None):
                               data.get("weights"), name=label, source=source)
 
 
-def load_graph_file(path):
+def load_graph_file(path: str | Path) -> Network:
     """Read a graph file (``.json``, ``.yaml`` or ``.yml``) and return a :class:`Network`.
 
     Raises

@@ -16,6 +16,8 @@ The largest admissible ϱ is the smaller of the two limits.  Because the hypothe
 bracketed root finding and checked against that form.
 """
 
+from __future__ import annotations
+
 import math
 
 from scipy import optimize, special
@@ -25,7 +27,7 @@ from .exceptions import VerificationError
 __all__ = ["exp_linear_root", "varrho_limit_2_6", "varrho_limit_2_7", "largest_varrho"]
 
 
-def exp_linear_root():
+def exp_linear_root() -> float:
     """The positive root ``x*`` of ``exp(x) = 1 + 2x`` (≈ 1.2564), the limit of (2.7)."""
 
     def g(x):
@@ -40,17 +42,17 @@ def exp_linear_root():
     return root
 
 
-def varrho_limit_2_6():
+def varrho_limit_2_6() -> float:
     """Largest ϱ with ``1 - 2ϱ >= 1/√2``, which (2.4) turns into (2.6): ``(2 - √2)/4``."""
     return (1.0 - 1.0 / math.sqrt(2.0)) / 2.0
 
 
-def varrho_limit_2_7():
+def varrho_limit_2_7() -> float:
     """Largest ϱ with ``√2 ϱ <= x*``, which (2.5) turns into (2.7): ``x*/√2``."""
     return exp_linear_root() / math.sqrt(2.0)
 
 
-def largest_varrho():
+def largest_varrho() -> float:
     """The largest ϱ that the proof of Lemma 16 admits, ``min`` of the limits of (2.6), (2.7).
 
     Returns

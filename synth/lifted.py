@@ -50,12 +50,16 @@ References: the discrete-time approach to aperiodic sampling, Fujioka 2009 (IEEE
 the gridding with a norm-bounded remainder follows Hetel, Daafouz & Iung 2006.
 """
 
+from __future__ import annotations
+
 import math
 import time
 from collections import OrderedDict
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import ArrayLike
 
 from .certify import (
     Certificate,
@@ -67,6 +71,11 @@ from .certify import (
     verdict,
 )
 from .exceptions import InputError
+
+if TYPE_CHECKING:
+    from .certify import Verification
+    from .progress import Progress
+    from .sampled import SampledDataSystem
 
 __all__ = ["lifted_data", "certify_lifted", "verify_lifted", "lifted_verification",
            "max_tau_lifted", "CELLS"]
@@ -119,7 +128,8 @@ _DATA_CACHE = OrderedDict()
 _DATA_CACHE_SIZE = 32
 
 
-def lifted_data(system, tau_M, tau_m=0.0, cells=CELLS):
+def lifted_data(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0,
+                cells: int = CELLS) -> Any:
     """The vertices ``(h̄, L, c)`` of every cell (see the module docstring), as arrays
     ``(hbar (2K,), L (2K, n, n), c (2K,))``, in the coordinates balanced by ``D_ξ =
     diag(d_ξ)`` (:func:`_balanced`), and ``d_ξ`` (the fourth item); read-only.
@@ -188,7 +198,9 @@ def _vertex_matrix(P, lam_max, hbar, L, c):
     return L.T @ P + P @ L + hbar * L.T @ P @ L + c * lam_max * np.eye(P.shape[0])
 
 
-def lifted_verification(system, P, tau_M, tau_m=0.0, cells=CELLS, rows=None):
+def lifted_verification(system: SampledDataSystem, P: ArrayLike, tau_M: float,
+                        tau_m: float = 0.0, cells: int = CELLS,
+                        rows: Any = None) -> Verification:
     """Re-verify ``P`` in numpy from the definitions of the module docstring.
 
     Conditions, each strict with the margin of :func:`synth.certify.negative_definite`
@@ -230,7 +242,9 @@ def lifted_verification(system, P, tau_M, tau_m=0.0, cells=CELLS, rows=None):
     return out
 
 
-def verify_lifted(system, P, tau_M, tau_m=0.0, cells=CELLS, rows=None):
+def verify_lifted(system: SampledDataSystem, P: ArrayLike, tau_M: float, tau_m: float = 0.0,
+                  cells: int = CELLS,
+                  rows: Any = None) -> tuple[bool, float | None, float | None]:
     """Re-verify ``P`` (:func:`lifted_verification`): ``(ok, relative margin, decay rate)``
     (margin ``m / λ_max(P)`` of the module docstring; decay rate ``m / (2 λ_max(P))``, None
     when not verified)."""
@@ -255,7 +269,8 @@ def _svec(X, idx, scale):
     return np.array([X[..., i, j] for i, j in idx]).T * scale
 
 
-def certify_lifted(system, tau_M, tau_m=0.0, cells=CELLS):
+def certify_lifted(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0,
+                   cells: int = CELLS) -> Certificate:
     """Certify every interval sequence in ``[τ_m, τ_M]`` with the lifted certificate.
 
     The LMIs (``P ⪰ I``, ``P ⪯ t I``, one per vertex) go to Clarabel directly in its conic
@@ -330,7 +345,9 @@ def certify_lifted(system, tau_M, tau_m=0.0, cells=CELLS):
                        outcome=CertificateStatus.CERTIFIED)
 
 
-def max_tau_lifted(system, tau_m=0.0, hi=None, rel_tol=1e-4, cells=CELLS, progress=None):
+def max_tau_lifted(system: SampledDataSystem, tau_m: float = 0.0, hi: float | None = None,
+                   rel_tol: float = 1e-4, cells: int = CELLS, progress: Progress | None = None
+                   ) -> tuple[float | None, Certificate | None]:
     """The largest ``τ_M`` the lifted certificate covers (bisection; every reported value was
     itself certified).  Returns ``(τ, Certificate)`` or ``(None, None)``."""
     scale = 1.0 / max(np.linalg.norm(system.flow, 2), 1e-12)

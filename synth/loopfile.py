@@ -24,7 +24,11 @@ the interval certificate an unstable continuous loop needs, with ``Ï„_m > 0`` â€
 clock.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -50,10 +54,10 @@ class Loop:
     source: str
 
     @property
-    def clocks(self):
+    def clocks(self) -> int:
         return len(set(self.clock_of_channel))
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         return {"source": self.source, "states": int(self.A.shape[0]),
                 "inputs": int(self.B.shape[1]), "clocks": self.clocks,
                 "clock_of_channel": list(self.clock_of_channel),
@@ -88,7 +92,7 @@ def _bound(data, key, where):
     return float(value)
 
 
-def parse_loop(data, where="loop"):
+def parse_loop(data: dict[str, Any], where: str = "loop") -> Loop:
     """Validate a loop's dictionary form and build its :class:`SampledDataSystem`."""
     if not isinstance(data, dict):
         raise InputError(f"{where}: expected a mapping with A, B, K")
@@ -149,7 +153,7 @@ def _clocks(spec, m, where):
     return clock_of
 
 
-def read_loop_file(path):
+def read_loop_file(path: str | Path) -> Loop:
     """Read and validate a loop file (:func:`parse_loop`); errors name the file."""
     data = read_data_file(path, what="loop file")
     return parse_loop(data, where=str(path))
@@ -167,7 +171,7 @@ LOOP_METHODS = (*METHODS, "lifted")
 INTERVAL_METHODS = ("clock", "lifted")
 
 
-def applicability(loop, method, tau_m):
+def applicability(loop: Loop, method: str, tau_m: float) -> tuple[bool, str]:
     """``(applies, reason)`` for one method of :data:`LOOP_METHODS` on ``loop``."""
     if method not in LOOP_METHODS:
         return False, f"unknown method {method!r}"

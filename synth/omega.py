@@ -52,13 +52,17 @@ References
    SIAM, 1994.
 """
 
+from __future__ import annotations
+
 import math
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sps
 import scipy.sparse.linalg as spla
+from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError, SolverError, VerificationError
 from .graph import DENSE_LIMIT
@@ -121,18 +125,18 @@ class OmegaResult:
     details: dict = field(default_factory=dict)
 
     @property
-    def Omega(self):
+    def Omega(self) -> NDArray[np.float64]:
         """Ω as a dense diagonal matrix."""
         return np.diag(self.omega)
 
     @property
-    def gain(self):
+    def gain(self) -> float | None:
         """``objective / baseline objective`` (``None`` without a baseline)."""
         if self.objective is None or not self.baseline or not self.baseline.get("objective"):
             return None
         return self.objective / self.baseline["objective"]
 
-    def scaled(self, s):
+    def scaled(self, s: float) -> OmegaResult:
         """The same Ω multiplied by ``s > 0`` (ρ, ω_max, ω_min scale with it exactly)."""
         return OmegaResult(self.omega * s, self.rho * s, self.omega_max * s, self.omega_min * s,
                            self.method, self.margin, None, None, dict(self.details))
@@ -146,7 +150,8 @@ def _lyapunov_matrix(H, omega):
     return H.T * omega + (omega[:, None] * H)
 
 
-def verify_omega(H, omega, name="Omega"):
+def verify_omega(H: np.ndarray | sps.spmatrix, omega: ArrayLike,
+                 name: str = "Omega") -> tuple[float, float]:
     """Re-verify ``H^T Ω + Ω H ≻ 0`` outside any solver and return ``(ρ, margin)``.
 
     Parameters
@@ -245,7 +250,7 @@ def _solve(problem, what):
     return problem.status
 
 
-def omega_lmi(H):
+def omega_lmi(H: ArrayLike) -> OmegaResult:
     """The plain LMI solution: ``min trace Ω`` s.t. ``ω >= 1``, ``H^T Ω + Ω H ⪰ I`` (Lemma 14).
 
     Raises
@@ -268,7 +273,7 @@ def omega_lmi(H):
     return _result(H, np.asarray(w.value, dtype=float), "lmi", details={"status": status})
 
 
-def omega_closed_form(H):
+def omega_closed_form(H: np.ndarray | sps.spmatrix) -> OmegaResult:
     """The M-matrix closed form ``Ω = diag(y/x)``, ``H x = 1``, ``H^T y = 1`` .
 
     Works with sparse ``H`` and thousands of followers.
@@ -363,7 +368,7 @@ def _rho_dense(H, omega):
     return float(np.linalg.eigvalsh((M + M.T) / 2)[0])
 
 
-def best_scale(f, decades=12):
+def best_scale(f: Callable[[float], float], decades: int = 12) -> tuple[float, float]:
     """Maximise ``f(s)`` over ``s in [10^-decades, 10^decades]`` by a search over ``log10 s``.
 
     ``f`` must be unimodal in ``log s`` (ε* is: it is the minimum of terms that are monotone in
@@ -374,12 +379,14 @@ def best_scale(f, decades=12):
     return 10.0**u, value
 
 
-def optimize_scale(objective, omega, rho, decades=12):
+def optimize_scale(objective: Callable[[np.ndarray, float], float], omega: np.ndarray,
+                   rho: float, decades: int = 12) -> tuple[float, float]:
     """The scale ``s`` maximising ``objective(s ω, s ρ)``; returns ``(s, value)``."""
     return best_scale(lambda s: objective(omega * s, rho * s), decades)
 
 
-def omega_lmi_optimized(H, objective, t_range=(1e-4, 1.0)):
+def omega_lmi_optimized(H: ArrayLike, objective: Callable[[np.ndarray, float], float],
+                        t_range: tuple[float, float] = (1e-4, 1.0)) -> OmegaResult:
     """Ω whose shape and scale maximise ``objective(omega, rho)`` (see module notes).
 
     Parameters
@@ -431,7 +438,8 @@ def omega_lmi_optimized(H, objective, t_range=(1e-4, 1.0)):
 OMEGA_METHODS = ("auto", "lmi", "lmi-optimized", "closed-form")
 
 
-def select_omega(H, method="auto", objective=None):
+def select_omega(H: np.ndarray | sps.spmatrix, method: str = "auto",
+                 objective: Callable[[np.ndarray, float], float] | None = None) -> OmegaResult:
     """Compute a verified Ω by ``method``, optimised for ``objective`` when one is given.
 
     Parameters

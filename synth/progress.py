@@ -11,14 +11,20 @@ Library functions never decide this themselves: they accept ``progress=None`` (a
 :func:`progress_for` from its ``--quiet`` flag.
 """
 
+from __future__ import annotations
+
 import os
 import shutil
 import sys
+from typing import IO, TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    import argparse
 
 __all__ = ["Progress", "progress_for", "is_terminal"]
 
 
-def is_terminal(stream=None):
+def is_terminal(stream: IO[Any] | None = None) -> bool:
     """True when ``stream`` (default ``sys.stderr``) is an interactive terminal."""
     stream = sys.stderr if stream is None else stream
     try:
@@ -49,7 +55,8 @@ class Progress:
     it unconditionally.
     """
 
-    def __init__(self, desc, total=None, unit="step", enabled=None, stream=None):
+    def __init__(self, desc: str, total: int | None = None, unit: str = "step",
+                 enabled: bool | None = None, stream: IO[Any] | None = None) -> None:
         stream = sys.stderr if stream is None else stream
         self.enabled = is_terminal(stream) if enabled is None else bool(enabled)
         self.desc = desc
@@ -67,25 +74,25 @@ class Progress:
                              mininterval=0.1, disable=False,
                              ascii=os.environ.get("TERM") == "dumb")
 
-    def update(self, n=1, status=None):
+    def update(self, n: int = 1, status: str | None = None) -> None:
         """Advance by ``n`` steps; optionally replace the status text."""
         if self._bar is not None:
             if status is not None:
                 self._bar.set_postfix_str(status, refresh=False)
             self._bar.update(n)
 
-    def status(self, text):
+    def status(self, text: str) -> None:
         """Show ``text`` after the counter (a bisection's bracket, the best candidate so far)."""
         if self._bar is not None:
             self._bar.set_postfix_str(text)
 
-    def describe(self, desc):
+    def describe(self, desc: str) -> None:
         """Change what the line says is being done."""
         if self._bar is not None:
             self.desc = desc
             self._bar.set_description_str(desc)
 
-    def close(self):
+    def close(self) -> None:
         """Remove the line."""
         if self._bar is not None:
             self._bar.close()
@@ -99,7 +106,8 @@ class Progress:
         return False
 
 
-def progress_for(args, desc, total=None, unit="step"):
+def progress_for(args: argparse.Namespace, desc: str, total: int | None = None,
+                 unit: str = "step") -> Progress:
     """The :class:`Progress` a command should draw: enabled when stderr is a terminal and
     ``args.quiet`` is not set (``args`` is the parsed command line)."""
     quiet = bool(getattr(args, "quiet", False))

@@ -1,15 +1,26 @@
 """Human-readable reports of Theorem 24 and Theorem 29 results."""
 
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from .constants import CONSTANT_NAMES
 from .formulas import get_formula_set
 
+if TYPE_CHECKING:
+    from .design import DesignCard
+    from .examples import Example
+    from .theorem24 import Theorem24Result
+    from .theorem29 import Theorem29Result
+
 __all__ = ["format_theorem24", "format_theorem29", "format_number", "compare_thesis_gains",
            "format_design_card", "format_analytic_decay"]
 
 
-def format_number(x, digits=6):
+def format_number(x: float | None, digits: int = 6) -> str:
     """``x`` with ``digits`` significant digits (``None`` prints as 'not established')."""
     if x is None:
         return "not established"
@@ -60,7 +71,7 @@ def _constants_lines(values, formulas):
     return lines
 
 
-def compare_thesis_gains(result, example):
+def compare_thesis_gains(result: Theorem24Result, example: Example | None) -> list[str]:
     """Lines comparing the gains the thesis simulates with against the certified region."""
     if example is None or not example.gains:
         return []
@@ -142,7 +153,8 @@ def _difference_lines(result):
     return lines
 
 
-def format_theorem24(result, example=None, header=None, guarantee_lines=()):
+def format_theorem24(result: Theorem24Result, example: Example | None = None,
+                     header: str | None = None, guarantee_lines: Sequence[str] = ()) -> str:
     """The Theorem 24 report of ``synth gains`` for one graph.
 
     Parameters
@@ -200,7 +212,7 @@ def format_theorem24(result, example=None, header=None, guarantee_lines=()):
     return "\n".join(out)
 
 
-def format_theorem29(result):
+def format_theorem29(result: Theorem29Result) -> str:
     """The report of ``synth gains`` for a switching set."""
     v = result.values
     f = result.formulas
@@ -261,7 +273,7 @@ def _tau(x):
     return "-" if x is None else f"{x:.4g} s"
 
 
-def format_design_card(card, analytic=None):
+def format_design_card(card: DesignCard, analytic: Theorem24Result | None = None) -> str:
     """The first screen of ``synth gains``: certified usable gains, then the simulation check.
 
     Parameters
@@ -329,7 +341,8 @@ def format_design_card(card, analytic=None):
     return "\n".join(out)
 
 
-def format_analytic_decay(result, alpha=None, alpha_note=None):
+def format_analytic_decay(result: Theorem24Result, alpha: float | None = None,
+                          alpha_note: str | None = None) -> list[str]:
     """Lines stating Theorem 24's decay rate as a time in seconds and years, and α of (2.23)."""
     from .design import decay_time
 

@@ -29,8 +29,11 @@ The exact solutions are ``P = [[1, -1], [-1, 2]]``, ``Q = [[1, 1], [1, 2]]``,
 ``K_o = [2, 1]^T`` and ``K_c = [1, 2]``, as printed in Appendix A.
 """
 
+from __future__ import annotations
+
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -47,7 +50,7 @@ __all__ = [
 ]
 
 
-def double_integrator(m=1):
+def double_integrator(m: int = 1) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The matrices ``A, B, C`` of (A.1) for dimension ``m`` (numpy arrays)."""
     eye = np.eye(m)
     A = np.kron(np.array([[0.0, 1.0], [0.0, 0.0]]), eye)
@@ -105,7 +108,7 @@ def _classify(X, closed_loop):
 
 
 @lru_cache(maxsize=1)
-def solve_P():
+def solve_P() -> tuple[Any, tuple[Any, ...]]:
     """Solve (A.2) exactly.
 
     Returns
@@ -138,7 +141,7 @@ def solve_P():
 
 
 @lru_cache(maxsize=1)
-def solve_Q():
+def solve_Q() -> tuple[Any, tuple[Any, ...]]:
     """Solve (A.3) exactly and keep its positive definite, stabilizing solution.
 
     Returns
@@ -195,7 +198,7 @@ class ObserverControllerMatrices:
     K_c_exact: object
     rejected_Q: tuple
 
-    def eigen_summary(self):
+    def eigen_summary(self) -> dict[str, float]:
         """Extreme eigenvalues and norms used by the constants of Appendix A."""
         eP = np.linalg.eigvalsh(self.P)
         eQ = np.linalg.eigvalsh(self.Q)
@@ -214,7 +217,7 @@ def _to_numpy(M):
 
 
 @lru_cache(maxsize=8)
-def observer_controller_matrices(m=1):
+def observer_controller_matrices(m: int = 1) -> ObserverControllerMatrices:
     """Return :class:`ObserverControllerMatrices` for dimension ``m``.
 
     The exact ``m = 1`` solutions of (A.2)–(A.3) are lifted with Kronecker products and
@@ -248,7 +251,7 @@ def observer_controller_matrices(m=1):
     return ObserverControllerMatrices(m, P, Q, K_o, K_c, P1, Q1, K_o1, K_c1, rejected)
 
 
-def crosscheck_scipy(m=1):
+def crosscheck_scipy(m: int = 1) -> float:
     """Solve (A.2)–(A.3) numerically with SciPy and return the largest deviation.
 
     Uses :func:`scipy.linalg.solve_continuous_lyapunov` on ``(A + I/2)^T`` and
@@ -264,7 +267,7 @@ def crosscheck_scipy(m=1):
     return float(max(np.abs(P - mats.P).max(), np.abs(Q - mats.Q).max()))
 
 
-def crosscheck_control(m=1):
+def crosscheck_control(m: int = 1) -> float:
     """Solve (A.2)–(A.3) numerically with python-control and return the largest deviation.
 
     ``control.lyap(F, W)`` solves ``F X + X F^T + W = 0``; with ``F = (A + I/2)^T`` and

@@ -23,9 +23,13 @@ A :class:`matplotlib.figure.Figure` on its own
 the SVG carries no date and fixed element ids, so the same rows give the same bytes.
 """
 
+from __future__ import annotations
+
 import itertools
 import math
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -244,8 +248,11 @@ def _legend_handles(points, tau_on_map, runs):
     return handles
 
 
-def plot_stability_map(points, path, *, x, y, log_axes=(), title="", fixed=None, tau_m=None,
-                       method=None, boundary=(), runs=0, dpi=_DPI):
+def plot_stability_map(points: Sequence[Mapping[str, Any]], path: str | Path, *, x: str, y: str,
+                       log_axes: Sequence[str] = (), title: str = "",
+                       fixed: Mapping[str, Any] | None = None, tau_m: float | None = None,
+                       method: str | None = None, boundary: Sequence[Mapping[str, Any]] = (),
+                       runs: int = 0, dpi: int = _DPI) -> tuple[Path, Path]:
     """Draw the stability map of a sweep (see the module docstring).
 
     Parameters

@@ -18,7 +18,11 @@ rounded value cannot land on the boundary, while the decay rate and the ultimate
 within 19 % of their suprema over the region.
 """
 
+from __future__ import annotations
+
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -37,6 +41,11 @@ from .omega import select_omega
 from .riccati import observer_controller_matrices
 from .validation import nonnegative_number, positive_integer, sampling_bounds
 
+if TYPE_CHECKING:
+    from .formulas import FormulaSet
+    from .graph import Network
+    from .guarantees import Guarantee
+
 __all__ = ["SAFETY", "Theorem24Result", "theorem24", "check_network", "gain_quantities"]
 
 #: Fraction of each strict bound used by the recommended gains (10 % inside the region).
@@ -48,7 +57,7 @@ _GAIN_TARGETS = ("beta", "decay_rate", "ultimate_bound", "lemma16_a", "lemma16_b
                  "lemma16_c", "lemma16_k", "lemma16_nu", "lemma16_kappa", "l1_lambda")
 
 
-def check_network(network):
+def check_network(network: Network) -> None:
     """Check Assumption 19 and Lemma 18 for ``network`` or raise :class:`GraphError`."""
     network.check_spanning_tree()
     if not network.is_nonsingular_M_matrix():
@@ -92,28 +101,28 @@ class Theorem24Result:
     notes: list = field(default_factory=list)
 
     @property
-    def bounds(self):
+    def bounds(self) -> dict[str, float]:
         """``theta_max`` (2.20), ``lambda_max = ε* θ_max`` (2.21), ``cbar_min`` (2.22)."""
         return {k: self.values[k] for k in ("theta_max", "lambda_max", "cbar_min")}
 
     @property
-    def guarantees(self):
+    def guarantees(self) -> dict[str, float]:
         """``decay_rate = λ/8`` and ``ultimate_bound = β δ0 / λ`` of (2.23)."""
         return {k: self.values[k] for k in ("decay_rate", "ultimate_bound")}
 
     @property
-    def gain_independent_values(self):
+    def gain_independent_values(self) -> dict[str, Any]:
         """The inputs and constants that do not depend on (θ, λ, δ0) (a dict of floats)."""
         return {k: v for k, v in self.values.items()
                 if k not in _GAIN_TARGETS and k not in ("theta", "lam", "delta0")}
 
-    def at_gains(self, theta, lam, delta0=None):
+    def at_gains(self, theta: float, lam: float, delta0: float | None = None) -> dict[str, Any]:
         """The gain-dependent quantities (``beta``, ``lemma16_k``, ``l1_lambda``, the
         ultimate bound, ...) re-evaluated for other gains with this result's Ω and constants."""
         return gain_quantities(self.formulas, self.gain_independent_values, theta, lam,
                                self.delta0 if delta0 is None else delta0)
 
-    def is_admissible(self, theta, lam, cbar):
+    def is_admissible(self, theta: float, lam: float, cbar: float) -> bool:
         """Whether ``(θ, λ, c̄)`` satisfies (2.20)–(2.22) with this result's constants.
 
         ε* depends on c̄ (through k1, k4, k5), so it is recomputed for the given ``cbar``.
@@ -125,7 +134,7 @@ class Theorem24Result:
         vals = get_formula_set(self.formulas).evaluate(("epsilon_star", "theta_max"), inputs)
         return bool(0 < theta < vals["theta_max"] and 0 < lam < vals["epsilon_star"] * theta)
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         """The JSON form (see the CLI documentation for the keys)."""
         mats = observer_controller_matrices(1)
         v = self.values
@@ -163,13 +172,13 @@ class Theorem24Result:
         }
 
     @property
-    def established(self):
+    def established(self) -> Guarantee:
         """Whether the checked proof establishes (2.23) with this formula set (guarantees)."""
         from .guarantees import guarantee
 
         return guarantee("Theorem 24", self.formulas)
 
-    def formula_differences(self, other="thesis"):
+    def formula_differences(self, other: str | FormulaSet = "thesis") -> list[dict[str, Any]]:
         """The quantities whose formula differs from set ``other``, with both values."""
         from .formulas import formula_differences
 
@@ -192,14 +201,17 @@ def _omega_gain(omega):
             "epsilon_star": omega.objective, "ratio": omega.gain}
 
 
-def gain_quantities(formulas, base, theta, lam, delta0):
+def gain_quantities(formulas: str | FormulaSet | None, base: Mapping[str, Any], theta: float,
+                    lam: float, delta0: float) -> dict[str, Any]:
     """Evaluate the gain-dependent quantities of a formula set from gain-independent ``base``."""
     values = dict(base, theta=float(theta), lam=float(lam), delta0=float(delta0))
     return get_formula_set(formulas).evaluate(_GAIN_TARGETS, values)
 
 
-def theorem24(network, tau_M, *, tau_m=0.0, delta0=0.0, dimension=1, formulas=None,
-              omega_method="auto", cbar=None, safety=SAFETY):
+def theorem24(network: Network, tau_M: float, *, tau_m: float = 0.0, delta0: float = 0.0,
+              dimension: int = 1, formulas: str | FormulaSet | None = None,
+              omega_method: str = "auto", cbar: float | None = None,
+              safety: float = SAFETY) -> Theorem24Result:
     """Apply Theorem 24 to ``network`` with maximum sampling interval ``tau_M``.
 
     Parameters

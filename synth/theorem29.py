@@ -22,7 +22,11 @@ so this choice makes the common ``c̄_min`` of (2.33) as small as it can be for 
 A final common scale (which leaves (2.33), β̄ and K unchanged) maximises ``min_p ε*^p``.
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -40,6 +44,11 @@ from .omega import best_scale, select_omega
 from .riccati import observer_controller_matrices
 from .theorem24 import SAFETY, _H_for, check_network
 from .validation import nonnegative_number, positive_integer, sampling_bounds
+
+if TYPE_CHECKING:
+    from .formulas import FormulaSet
+    from .graph import Network
+    from .guarantees import Guarantee
 
 __all__ = ["Theorem29Result", "theorem29"]
 
@@ -77,19 +86,19 @@ class Theorem29Result:
     notes: list = field(default_factory=list)
 
     @property
-    def bounds(self):
+    def bounds(self) -> dict[str, float]:
         v = self.values
         return {"theta_max": v["theta_max"], "lambda_max": v["lambda_max"],
                 "cbar_min": v["cbar_min_switching"]}
 
     @property
-    def guarantees(self):
+    def guarantees(self) -> dict[str, float | None]:
         """Decay rate ``λ/8`` of the bound between switchings (the limit of (B.13) as
         ``τ_a -> ∞``); no ultimate bound for ``δ0 > 0`` (Remark 30: not covered)."""
         ultimate = 0.0 if self.delta0 == 0 else None
         return {"decay_rate": self.values["lam"] / 8.0, "ultimate_bound": ultimate}
 
-    def to_dict(self):
+    def to_dict(self) -> dict[str, Any]:
         mats = observer_controller_matrices(1)
         v = self.values
 
@@ -136,21 +145,22 @@ class Theorem29Result:
         }
 
     @property
-    def established(self):
+    def established(self) -> Guarantee:
         """Whether the checked proof establishes the ADT result with this formula set."""
         from .guarantees import guarantee
 
         return guarantee("Theorem 29", self.formulas)
 
-    def formula_differences(self, other="thesis"):
+    def formula_differences(self, other: str | FormulaSet = "thesis") -> list[dict[str, Any]]:
         """The set-level quantities whose formula differs from set ``other``, both values."""
         from .formulas import formula_differences
 
         return formula_differences(self.values, self.formulas, other)
 
 
-def theorem29(networks, tau_M, *, tau_m=0.0, delta0=0.0, dimension=1, formulas=None,
-              omega_method="auto", safety=SAFETY):
+def theorem29(networks: Sequence[Network], tau_M: float, *, tau_m: float = 0.0,
+              delta0: float = 0.0, dimension: int = 1, formulas: str | FormulaSet | None = None,
+              omega_method: str = "auto", safety: float = SAFETY) -> Theorem29Result:
     """Apply Theorem 29 to a set of topologies.
 
     Parameters

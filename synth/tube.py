@@ -42,15 +42,22 @@ start far from their slots, with observers at zero) leave it negative — "not c
 the numbers.
 """
 
+from __future__ import annotations
+
 import itertools
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .certify import CertificateStatus, certify, input_certificates
 from .exceptions import InputError
 from .sampled import consensus_loop
+
+if TYPE_CHECKING:
+    from .graph import Network
 
 __all__ = ["TubeCertificate", "tube_certificate"]
 
@@ -99,14 +106,14 @@ class TubeCertificate:
             self.outcome = (CertificateStatus.CERTIFIED if self.certified
                             else CertificateStatus.NOT_CERTIFIED)
 
-    def describe(self):
+    def describe(self) -> str:
         if self.certified:
             return (f"collision-free: certified (distance >= {self.min_distance_bound:.4g} m "
                     f"> {self.threshold:g} m, every agent within {np.max(self.radii):.4g} m of "
                     f"its slot)")
         return f"collision-free: not certified ({self.status})"
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         def num(x):
             return None if x is None or not math.isfinite(x) else float(x)
 
@@ -140,8 +147,10 @@ def _loop_certificate(system, tau_M, tau_m, delta0, method):
     return c, a, float(c.mu)
 
 
-def tube_certificate(network, theta, lam, cbar, tau_M, tau_m, e0, xt0, offsets, R, r,
-                     repulsion=True, delta0=0.0, method="wirtinger"):
+def tube_certificate(network: Network, theta: float, lam: float, cbar: float, tau_M: float,
+                     tau_m: float, e0: ArrayLike, xt0: ArrayLike, offsets: ArrayLike, R: float,
+                     r: float, repulsion: bool = True, delta0: float = 0.0,
+                     method: str = "wirtinger") -> TubeCertificate:
     """Certify a constant-formation scenario collision-free (module docstring).
 
     Parameters

@@ -4,12 +4,18 @@ Each helper raises :class:`~synth.exceptions.InputError` with a message that nam
 offending quantity and value.
 """
 
+from __future__ import annotations
+
 import math
 import numbers
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 import numpy as np
 
 from .exceptions import InputError
+
+_T = TypeVar("_T")
 
 __all__ = [
     "real_number",
@@ -24,18 +30,18 @@ __all__ = [
 ]
 
 
-def is_integer(value):
+def is_integer(value: object) -> bool:
     """True for Python and numpy integers (booleans excluded)."""
     return isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, bool)
 
 
-def short_repr(obj, limit=60):
+def short_repr(obj: object, limit: int = 60) -> str:
     """A one-line, shortened ``repr`` of ``obj`` for messages."""
     text = " ".join(repr(obj).split())
     return text if len(text) <= limit else text[: limit - 3] + "..."
 
 
-def call_as(error, helper, *args):
+def call_as(error: type[Exception], helper: Callable[..., _T], *args: Any) -> _T:
     """Call ``helper(*args)``, re-raising its :class:`InputError` as ``error`` (a subclass of
     :class:`InputError` or :class:`ValueError` of a calling package); ``error`` passes through."""
     try:
@@ -46,7 +52,7 @@ def call_as(error, helper, *args):
         raise error(str(exc)) from None
 
 
-def real_number(value, name):
+def real_number(value: object, name: str) -> float:
     """Return ``value`` as a finite ``float`` or raise :class:`InputError` naming ``name``."""
     if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.floating, np.integer)):
         raise InputError(f"{name} must be a number, got {value!r}")
@@ -56,7 +62,7 @@ def real_number(value, name):
     return value
 
 
-def positive_number(value, name):
+def positive_number(value: object, name: str) -> float:
     """Return ``value`` as a finite ``float`` > 0."""
     value = real_number(value, name)
     if value <= 0:
@@ -64,7 +70,7 @@ def positive_number(value, name):
     return value
 
 
-def nonnegative_number(value, name):
+def nonnegative_number(value: object, name: str) -> float:
     """Return ``value`` as a finite ``float`` >= 0."""
     value = real_number(value, name)
     if value < 0:
@@ -72,7 +78,7 @@ def nonnegative_number(value, name):
     return value
 
 
-def positive_integer(value, name):
+def positive_integer(value: object, name: str) -> int:
     """Return ``value`` as an ``int`` >= 1 (booleans and non-integral floats are refused)."""
     if isinstance(value, bool) or not isinstance(value, (numbers.Integral, np.integer)):
         raise InputError(f"{name} must be a positive integer, got {value!r}")
@@ -89,7 +95,7 @@ def positive_integer(value, name):
 TAU_M_RANGE = (1e-9, 1e6)
 
 
-def sampling_bounds(tau_m, tau_M):
+def sampling_bounds(tau_m: object, tau_M: object) -> tuple[float, float]:
     """Validate the sampling bounds of (2.12), ``0 <= tau_m < tau_M``, with τ_M in
     :data:`TAU_M_RANGE`.
 

@@ -254,7 +254,7 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
     link0 : ndarray, shape (L, 2)
         Initial ``[r̂', v̂']`` of every link.
     limit : float
-        Divergence threshold on |r'|, |v'|.
+        Divergence threshold on ``|r'|``, ``|v'|``.
     leader_switch : list of (float, float), optional
         The leader's ``(r, v)`` (this component) at each segment start (switching only).
 

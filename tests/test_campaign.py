@@ -170,10 +170,10 @@ def worker_state(context, params):
 def test_local_workers_are_forked_with_the_tasks_modules_and_run_lean():
     from synth.campaign import Engine
 
-    # a module no task imports: present on the workers only when preloaded (a trivially
-    # true check would also hold without the preload; the second engine shows it does not)
-    module = "colorsys"
-    assert module not in sys.modules
+    # a module nothing here imports (the standard library's WAV reader): present on the
+    # workers only when preloaded (a trivially true check would also hold without the
+    # preload; the second engine shows it does not)
+    module = "wave"
     with Engine(2, preload=(module,)) as engine:
         seen = engine.map(worker_state, module, [{}] * 8)
     assert all(s["preloaded"] for s in seen)

@@ -7,11 +7,10 @@ functions, and the errata page is generated from :data:`proofs_check.errata.ERRA
 
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from project_modules import ROOT, module_paths
 
-ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 
 #: (page, object id) pairs that the API reference must contain.
@@ -29,14 +28,9 @@ API_OBJECTS = [
 def test_every_public_module_has_an_api_page():
     # a module added, moved or renamed needs its page (and a page of a module that is gone
     # fails the build): the API reference lists the modules explicitly
-    modules = set()
-    for package in ("synth", "sim_validate", "proofs_check"):
-        for path in (ROOT / package).rglob("*.py"):
-            parts = path.relative_to(ROOT).with_suffix("").parts
-            if parts[-1] == "__init__" and len(parts) > 2:   # a subpackage has its page
-                parts = parts[:-1]
-            if not any(p.startswith("_") for p in parts):
-                modules.add(".".join(parts))
+    # every public module and subpackage (the three top-level packages have no page)
+    modules = {name for name in module_paths() if "." in name
+               and not any(part.startswith("_") for part in name.split("."))}
     pages = {p.stem for p in (DOCS / "api").glob("*.rst")} - {"index"}
     assert modules - pages == set(), "modules without an API page"
     assert pages - modules == set(), "API pages of no module"

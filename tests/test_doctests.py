@@ -7,15 +7,12 @@ are run with :mod:`doctest`; each must pass and there must be at least one.
 
 import doctest
 import importlib
-from pathlib import Path
 
 import pytest
+from project_modules import module_paths
 
-ROOT = Path(__file__).resolve().parents[1]
-MODULES = sorted(
-    ".".join(path.relative_to(ROOT).with_suffix("").parts)
-    for package in ("synth", "sim_validate", "proofs_check")
-    for path in (ROOT / package).rglob("*.py") if ">>>" in path.read_text(encoding="utf-8"))
+MODULES = sorted(name for name, path in module_paths().items()
+                 if ">>>" in path.read_text(encoding="utf-8"))
 
 
 def test_the_modules_with_examples_are_found():

@@ -8,26 +8,24 @@ representative failures, called through the shared command-line wrapper, give th
 """
 
 import ast
-from pathlib import Path
 
 import pytest
+from project_modules import ROOT, module_paths
 
 from synth.cliutil import run_main
 from synth.exceptions import EXIT_INPUT, EXIT_NO_CERTIFICATE, InternalError, SynthError
 
-ROOT = Path(__file__).resolve().parents[1]
 BUILTINS = {"ValueError", "RuntimeError", "KeyError"}
 
 
 def _plain_raises():
     found = []
-    for package in ("synth", "sim_validate", "proofs_check"):
-        for path in sorted((ROOT / package).rglob("*.py")):
-            tree = ast.parse(path.read_text(encoding="utf-8"))
-            for node in ast.walk(tree):
-                if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call) and \
-                        isinstance(node.exc.func, ast.Name) and node.exc.func.id in BUILTINS:
-                    found.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.exc.func.id}")
+    for path in module_paths().values():
+        tree = ast.parse(path.read_text(encoding="utf-8"))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Raise) and isinstance(node.exc, ast.Call) and \
+                    isinstance(node.exc.func, ast.Name) and node.exc.func.id in BUILTINS:
+                found.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.exc.func.id}")
     return found
 
 

@@ -18,28 +18,13 @@ implied by importing one of its submodules is not an edge (it is not written in 
 """
 
 import ast
-from pathlib import Path
 
 import pytest
+from project_modules import PACKAGES, ROOT, module_paths
 
-ROOT = Path(__file__).resolve().parents[1]
+MODULES = module_paths()
 #: The packages, lowest layer first: each may import only the ones before it.
-LAYERS = ("synth", "sim_validate", "proofs_check")
-
-
-def _modules():
-    """``{module name: source path}`` for every module of the three packages."""
-    found = {}
-    for package in LAYERS:
-        for path in sorted((ROOT / package).rglob("*.py")):
-            parts = list(path.relative_to(ROOT).with_suffix("").parts)
-            if parts[-1] == "__init__":
-                parts = parts[:-1]
-            found[".".join(parts)] = path
-    return found
-
-
-MODULES = _modules()
+LAYERS = PACKAGES
 
 
 def _is_package(name):

@@ -1,36 +1,70 @@
-"""The typed public API of ``synth`` (issue 16, "typed public API").
+"""The typed public API of the three packages (issue 16, "typed public API").
 
-* Every public function and method of the annotated modules (the names in the module's
-  ``__all__``, and the public methods and properties of the classes listed there) annotates
-  all its parameters (``self`` and ``cls`` excepted) and its return type.  The check reads the
-  sources with :mod:`ast`; a planted unannotated function shows that it can fail.
-* ``mypy -p synth`` passes with the configuration of ``pyproject.toml`` (``[tool.mypy]``).
+* Every public function and method of every module of ``synth``, ``sim_validate`` and
+  ``proofs_check`` but those listed in ``NOT_YET`` (the names in the module's ``__all__``, and
+  the public methods and properties of the classes listed there) annotates all its parameters
+  (``self`` and ``cls`` excepted) and its return type.  The check reads the sources with
+  :mod:`ast`; a planted unannotated function shows that it can fail.
+* ``mypy`` passes on the packages of ``MYPY_PACKAGES`` with the configuration of
+  ``pyproject.toml`` (``[tool.mypy]``).
 """
 
 import ast
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from project_modules import ROOT, module_paths
 
-ROOT = Path(__file__).resolve().parents[1]
-
-#: The synth modules whose public API is annotated.
-ANNOTATED = (
-    "cli", "cliutil", "campaign_cluster", "constants", "design", "examples", "exceptions",
-    "fileio", "formation", "formulas", "graph", "guarantees", "lemma16", "lifted", "loopfile",
-    "omega", "progress", "report", "riccati", "stability_map", "theorem24", "theorem29", "tube",
-    "validation",
-)
-#: Modules left out of the check.
-EXCLUDED = {
-    "collision",  # annotated separately
+#: Modules whose public API is not annotated yet (issue 16, still open), one per line: delete a
+#: module's line when it is done.
+NOT_YET = {
+    "synth.attack",
+    "synth.campaign",
+    "synth.certify",
+    "synth.collision",
+    "synth.dense",
+    "synth.netcert",
+    "synth.sampled",
+    "synth.spectral",
+    "synth.splitloop",
+    "synth.sweep",
+    "synth.switched",
+    "sim_validate.cli",
+    "sim_validate.collision",
+    "sim_validate.design_check",
+    "sim_validate.exact",
+    "sim_validate.examples",
+    "sim_validate.lyapunov",
+    "sim_validate.model",
+    "sim_validate.plots.figures",
+    "sim_validate.plots.validation",
+    "sim_validate.reference",
+    "sim_validate.result",
+    "sim_validate.robot_scenarios",
+    "sim_validate.robots.scenario",
+    "sim_validate.scenario",
+    "sim_validate.schedule",
+    "sim_validate.signals",
+    "sim_validate.simulate",
+    "sim_validate.switch_check",
+    "sim_validate.tube_check",
+    "sim_validate.validate",
+    "proofs_check.checks.lemmas",
+    "proofs_check.checks.numeric",
+    "proofs_check.checks.symbolic",
+    "proofs_check.checks.trajectories",
+    "proofs_check.cli",
+    "proofs_check.context",
+    "proofs_check.errata",
+    "proofs_check.registration",
+    "proofs_check.registry",
+    "proofs_check.verdicts",
 }
-#: Modules whose public API is not annotated yet (issue 16, still open): move each to ANNOTATED
-#: when it is done.
-NOT_YET = {"attack", "campaign", "certify", "dense", "netcert", "sampled", "spectral",
-           "splitloop", "sweep", "switched"}
+#: The packages ``mypy`` checks (with ``-p``).
+MYPY_PACKAGES = ("synth",)
+MODULES = module_paths()
+ANNOTATED = sorted(set(MODULES) - NOT_YET)
 
 
 def _public_names(tree):
@@ -65,9 +99,12 @@ def missing_annotations(source):
     """Every missing annotation of the public functions and methods of module ``source``."""
     tree = ast.parse(source)
     public = _public_names(tree)
-    if public is None:
-        return ["__all__ is missing"]
     functions = (ast.FunctionDef, ast.AsyncFunctionDef)
+    if public is None:
+        # a module that defines nothing public (a package's re-exports) needs no __all__
+        defines = any(isinstance(node, (*functions, ast.ClassDef)) and not node.name.startswith("_")
+                      for node in tree.body)
+        return ["__all__ is missing"] if defines else []
     missing = []
     for node in tree.body:
         if isinstance(node, functions) and node.name in public:
@@ -121,21 +158,25 @@ def test_the_checker_needs_all():
     assert missing_annotations("def f(x):\n    return x\n") == ["__all__ is missing"]
 
 
-def test_every_module_is_annotated_or_excluded():
-    # a new synth module must join ANNOTATED (or be excluded with a reason)
-    modules = {path.stem for path in (ROOT / "synth").glob("*.py")} - {"__init__"}
-    assert modules - set(ANNOTATED) - EXCLUDED - NOT_YET == set()
-    assert not set(ANNOTATED) & NOT_YET
+def test_the_checker_lets_a_package_of_re_exports_go_without_all():
+    assert missing_annotations('"""Re-exports."""\nfrom .a import b\n') == []
+
+
+def test_not_yet_names_only_existing_modules():
+    # a module renamed or moved must carry its NOT_YET line with it
+    assert NOT_YET - set(MODULES) == set()
 
 
 @pytest.mark.parametrize("module", ANNOTATED)
 def test_public_api_is_annotated(module):
-    source = (ROOT / "synth" / f"{module}.py").read_text(encoding="utf-8")
+    source = MODULES[module].read_text(encoding="utf-8")
     assert missing_annotations(source) == []
 
 
 def test_mypy_passes(tmp_path):
     command = [sys.executable, "-m", "mypy", "--cache-dir", str(tmp_path / "mypy-cache"),
-               "--no-error-summary", "-p", "synth"]
+               "--no-error-summary"]
+    for package in MYPY_PACKAGES:
+        command += ["-p", package]
     result = subprocess.run(command, cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, f"mypy failed:\n{result.stdout}{result.stderr}"

@@ -33,6 +33,21 @@ def _raise_terminated(signum, frame):
     raise Terminated()
 
 
+def _forget_interrupt() -> None:
+    """Clear CPython's record of an unhandled KeyboardInterrupt after the command handled one.
+
+    CPython (seen on 3.11) records "a KeyboardInterrupt ended the code" whenever one ends an
+    ``exec()`` of a *string*, even when a caller catches it, and at exit then kills the process
+    with SIGINT (status -2) instead of returning the status it was given.  Such ``exec()`` calls
+    are common: :mod:`dataclasses` and :func:`collections.namedtuple` build their methods that
+    way, also inside a lazy import, so a Ctrl-C landing there made a handled interrupt exit -2
+    instead of 130 under ``python -m`` (1 run in ~25 of ``sim-validate validate`` interrupted
+    while it imported networkx).  The record is reset when an ``exec()`` of a string starts,
+    so one that ends normally clears it.
+    """
+    exec("pass")  # resets the record (see above); runs no code of ours
+
+
 def add_quiet(parser: argparse.ArgumentParser) -> None:
     """Add ``--quiet`` (no progress line on a terminal) to a sub-command's parser."""
     parser.add_argument("--quiet", "-q", action="store_true",
@@ -151,6 +166,7 @@ def run_main(prog: str, handler: Callable[[argparse.Namespace, TextIO], int],
         os.dup2(devnull, sys.stdout.fileno())
         return 0
     except KeyboardInterrupt:
+        _forget_interrupt()
         print(f"{label}: interrupted (SIGINT); partial results were not written", file=sys.stderr)
         return EXIT_SIGINT
     except Terminated:

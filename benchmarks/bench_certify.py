@@ -27,10 +27,10 @@ from _common import random_network
 from scipy.linalg import expm
 
 from synth.certify import max_tau_M
+from synth.certify.loop import consensus_loop, zoh_loop
+from synth.certify.network import certify_network
 from synth.examples import EXAMPLES, load_example
 from synth.graph import Network
-from synth.netcert import certify_network
-from synth.sampled import consensus_loop, zoh_loop
 
 #: Published figures for the benchmark (seconds) and their source; the issue's list.
 PUBLISHED = {"jensen": (0.869, "input delay, Fridman et al. 2004"),
@@ -43,11 +43,11 @@ BENCH_LOOP = "A: [[0, 1], [0, -0.1]]\nB: [[0], [0.1]]\nK: [[-3.75, -11.5]]\ntau_
 
 def periodic_limit(system, hmax=5.0, steps=2000):
     """First period h on the grid ``hmax/steps, ..., hmax`` at which synchronous periodic
-    sampling of ``system`` (a :class:`synth.sampled.SampledDataSystem`) is no longer stable.
+    sampling of ``system`` (a :class:`synth.certify.loop.SampledDataSystem`) is no longer stable.
 
     A labelled copy of ``tests/periodic_helpers.py::periodic_limit`` (a script cannot import
     ``tests/``; synth has no such function for a general sampled-data system, only per
-    consensus block in :mod:`synth.splitloop`), through the lifted flow instead of the ZOH
+    consensus block in :mod:`synth.certify.split`), through the lifted flow instead of the ZOH
     monodromy; ``test_the_benchmark_script_has_the_same_periodic_limit`` in
     ``tests/synth/test_certify.py`` checks that the two agree on the benchmark.
     """

@@ -9,7 +9,7 @@ runs as a child process: the seconds are its wall time (interpreter start-up and
 included) and the peak memory is its maximum resident set size, read from ``os.wait4`` for
 that one child (the largest RSS of the child and of any descendant it waited for; not a sum).
 The synchronous periodic limit of the same loop is computed in this process with
-:func:`synth.spectral.periodic_limit` (exact by modal reduction, on a grid refined to about
+:func:`synth.certify.spectral.periodic_limit` (exact by modal reduction, on a grid refined to about
 0.5 % of the limit): no sampling with intervals up to ``τ_M`` can be certified beyond it, so
 ``ratio = certified τ_M / periodic limit`` (at most 1) measures the conservatism.
 
@@ -50,9 +50,9 @@ from pathlib import Path
 import numpy as np
 from _common import random_network
 
+from synth.certify.spectral import block_data, periodic_limit
 from synth.examples import load_example
 from synth.graph import Network
-from synth.spectral import block_data, periodic_limit
 
 #: Relative grid resolution of the periodic limit (grid step / limit), as the issue asks.
 PERIODIC_RESOLUTION = 5e-3
@@ -300,8 +300,8 @@ def certify_case(case, workdir):
 def periodic_reference(network, theta, lam, cbar):
     """The synchronous periodic limit of the loop to about :data:`PERIODIC_RESOLUTION`.
 
-    Coarse passes of :func:`synth.spectral.periodic_limit` (:data:`COARSE_STEPS` points) find
-    the first unstable grid period ``h1``, widening the horizon while none is unstable and
+    Coarse passes of :func:`synth.certify.spectral.periodic_limit` (:data:`COARSE_STEPS` points)
+    find the first unstable grid period ``h1``, widening the horizon while none is unstable and
     zooming in while ``h1`` is the first grid point; then one pass up to ``h1`` with a step of
     ``PERIODIC_RESOLUTION`` times the bracket's lower end.  Like the library function, it
     reports the first unstable period of a grid starting near 0 (no stability pocket is

@@ -6,7 +6,7 @@ under which the loop grows says "not for this one".  Together they bracket the t
 
 Cyclic patterns and their growth rate
 -------------------------------------
-For a :class:`synth.sampled.SampledDataSystem` (``ζ = [ξ; z]``, ``ζ̇ = M ζ`` between resets,
+For a :class:`synth.certify.loop.SampledDataSystem` (``ζ = [ξ; z]``, ``ζ̇ = M ζ`` between resets,
 clock ``l``'s instants zero its components of ``z``), a *cyclic pattern* (:class:`Pattern`)
 gives every clock its instants within one cycle ``[0, T)``, repeated forever.  The state after
 one cycle is ``Φ ζ(0)`` with the monodromy
@@ -44,14 +44,25 @@ pattern into the instants of every link from ``t = 0`` (every link samples at 0,
 a recorded schedule that ``sim-validate run`` replays.
 """
 
+from __future__ import annotations
+
 import math
 import time
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass, field
+from os import PathLike
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import scipy.linalg
+from numpy.typing import NDArray
 
 from .exceptions import InputError
+
+if TYPE_CHECKING:
+    from .certify.loop import SampledDataSystem
+    from .graph import Network
+    from .progress import Progress
 
 __all__ = ["Pattern", "AttackResult", "monodromy", "growth_rate", "attack", "FAMILIES", "bracket",
            "attack_range",
@@ -81,15 +92,15 @@ class Pattern:
     """
 
     period: float
-    instants: list
+    instants: list[NDArray[np.float64]]
     kind: str = "pattern"
 
-    def gaps(self, clock):
+    def gaps(self, clock: int) -> NDArray[np.float64]:
         """The cyclic intervals of one clock (the last one wraps around the cycle)."""
         s = np.asarray(self.instants[clock], dtype=float)
         return np.diff(np.r_[s, s[0] + self.period])
 
-    def admissible(self, tau_m, tau_M):
+    def admissible(self, tau_m: float, tau_M: float) -> bool:
         """Every cyclic interval strictly inside ``(τ_m, τ_M)``."""
         for clock in range(len(self.instants)):
             g = self.gaps(clock)
@@ -97,17 +108,21 @@ class Pattern:
                 return False
         return True
 
-    def scaled(self, factor):
+    def scaled(self, factor: float) -> Pattern:
+        """The pattern with every instant (and the cycle) multiplied by ``factor``."""
         return Pattern(self.period * factor, [np.asarray(s) * factor for s in self.instants],
                        self.kind)
 
-    def longest_gap(self):
+    def longest_gap(self) -> float:
+        """The longest cyclic interval of any clock."""
         return max(float(self.gaps(c).max()) for c in range(len(self.instants)))
 
-    def shortest_gap(self):
+    def shortest_gap(self) -> float:
+        """The shortest cyclic interval of any clock."""
         return min(float(self.gaps(c).min()) for c in range(len(self.instants)))
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-ready dictionary."""
         return {"kind": self.kind, "period": self.period,
                 "instants": [[float(x) for x in s] for s in self.instants]}
 
@@ -115,13 +130,13 @@ class Pattern:
 class _Flow:
     """``e^{M s}`` with a cache keyed by the exact float ``s`` (grid steps repeat)."""
 
-    def __init__(self, system):
-        self.M = system.flow
-        self.n = self.M.shape[0]
+    def __init__(self, system: SampledDataSystem) -> None:
+        self.M: NDArray[np.float64] = system.flow
+        self.n: int = self.M.shape[0]
         self.zcols = [system.n + np.asarray(c) for c in system.clocks]
-        self.cache = {}
+        self.cache: dict[float, NDArray[np.float64]] = {}
 
-    def expm(self, s):
+    def expm(self, s: float) -> NDArray[np.float64]:
         E = self.cache.get(s)
         if E is None:
             if len(self.cache) > 4096:
@@ -131,10 +146,11 @@ class _Flow:
         return E
 
 
-def monodromy(system, pattern, flow=None):
+def monodromy(system: SampledDataSystem, pattern: Pattern,
+              flow: _Flow | None = None) -> NDArray[np.float64]:
     """``Φ`` of the module docstring (the state after one cycle, ``ζ(T) = Φ ζ(0)``)."""
     flow = flow if flow is not None else _Flow(system)
-    events = {}
+    events: dict[float, list[int]] = {}
     for clock, s in enumerate(pattern.instants):
         for t in np.asarray(s, dtype=float):
             events.setdefault(float(t), []).append(clock)
@@ -151,7 +167,7 @@ def monodromy(system, pattern, flow=None):
     return Phi
 
 
-def growth_rate(system, pattern, flow=None):
+def growth_rate(system: SampledDataSystem, pattern: Pattern, flow: _Flow | None = None) -> float:
     """``g = ln ρ(Φ) / T`` (``-inf`` when ``Φ`` is nilpotent to rounding)."""
     rho = float(np.max(np.abs(np.linalg.eigvals(monodromy(system, pattern, flow)))))
     return math.log(rho) / pattern.period if rho > 0 else -math.inf
@@ -182,7 +198,7 @@ class AttackResult:
     tau_M: float
     growth_rate: float
     pattern: Pattern
-    by_kind: dict = field(default_factory=dict)
+    by_kind: dict[str, float] = field(default_factory=dict)
     evaluations: int = 0
     seconds: float = 0.0
     min_tau: float | None = None
@@ -190,10 +206,12 @@ class AttackResult:
     min_tau_note: str = ""
 
     @property
-    def destabilising(self):
+    def destabilising(self) -> bool:
+        """A growth rate above 0: the pattern makes the loop grow."""
         return self.growth_rate > 0
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-ready dictionary."""
         return {"tau_m": self.tau_m, "tau_M": self.tau_M, "growth_rate": self.growth_rate,
                 "destabilising": self.destabilising, "pattern": self.pattern.as_dict(),
                 "by_kind": self.by_kind, "evaluations": self.evaluations,
@@ -204,7 +222,9 @@ class AttackResult:
 
 
 class _Search:
-    def __init__(self, system, tau_m, tau_M, rng, deadline, progress):
+    def __init__(self, system: SampledDataSystem, tau_m: float, tau_M: float,
+                 rng: np.random.Generator, deadline: float | None,
+                 progress: Progress | None) -> None:
         self.system = system
         self.tau_m, self.tau_M = tau_m, tau_M
         self.top = tau_M * (1 - BOUND_MARGIN)
@@ -220,14 +240,14 @@ class _Search:
         self.deadline = deadline
         self.progress = progress
         self.evaluations = 0
-        self.best = (-math.inf, None)
-        self.by_kind = {}
-        self.L = system.L
+        self.best: tuple[float, Pattern | None] = (-math.inf, None)
+        self.by_kind: dict[str, float] = {}
+        self.L: int = system.L
 
-    def out_of_time(self):
+    def out_of_time(self) -> bool:
         return self.deadline is not None and time.perf_counter() > self.deadline
 
-    def score(self, pattern):
+    def score(self, pattern: Pattern) -> float:
         if not pattern.admissible(self.tau_m, self.tau_M):
             return -math.inf
         self.evaluations += 1
@@ -241,16 +261,16 @@ class _Search:
         return g
 
     # -- the families -----------------------------------------------------------------------
-    def synchronous(self, ks, kind):
+    def synchronous(self, ks: Sequence[int], kind: str) -> Pattern:
         """All clocks sample together at the cumulative sums of ``ks`` (grid steps)."""
         t = np.cumsum([0] + list(ks[:-1])) * self.delta
         return Pattern(sum(ks) * self.delta, [t.copy() for _ in range(self.L)], kind)
 
-    def periodic_scan(self):
+    def periodic_scan(self) -> None:
         for k in range(self.kmin, GRID + 1):
             self.score(self.synchronous([k], "synchronous periodic"))
 
-    def cyclic(self):
+    def cyclic(self) -> None:
         grid = list(range(self.kmin, GRID + 1))
         for n in (2, 3, 4):
             for start in self._starts(n, grid):
@@ -258,13 +278,13 @@ class _Search:
                 if self.out_of_time():
                     return
 
-    def _starts(self, n, grid):
+    def _starts(self, n: int, grid: list[int]) -> Iterator[list[int]]:
         lo, hi = grid[0], grid[-1]
         yield [hi] * (n - 1) + [lo]
         yield [hi] * (n // 2 + n % 2) + [lo] * (n // 2)
         yield [int(self.rng.choice(grid)) for _ in range(n)]
 
-    def _ascend_synchronous(self, ks, grid, n):
+    def _ascend_synchronous(self, ks: list[int], grid: list[int], n: int) -> float:
         best = self.score(self.synchronous(ks, f"synchronous cyclic ({n} intervals)"))
         for _ in range(4):
             improved = False
@@ -281,7 +301,7 @@ class _Search:
                 break
         return best
 
-    def phased(self):
+    def phased(self) -> None:
         """Periodic sampling with the best synchronous period, each clock its own phase."""
         periods = sorted(range(self.kmin, GRID + 1), reverse=True)[:3]
         for k in periods:
@@ -292,11 +312,11 @@ class _Search:
                 if self.out_of_time():
                     return
 
-    def _phased_pattern(self, k, phases):
+    def _phased_pattern(self, k: int, phases: list[int]) -> Pattern:
         T = k * self.delta
         return Pattern(T, [np.array([p * self.delta]) for p in phases], "per-link phases")
 
-    def _ascend_phases(self, k, phases):
+    def _ascend_phases(self, k: int, phases: list[int]) -> float:
         best = self.score(self._phased_pattern(k, phases))
         for _ in range(3):
             improved = False
@@ -314,32 +334,46 @@ class _Search:
                 break
         return best
 
-    def per_clock(self):
+    def per_clock(self) -> None:
         """Each clock: two intervals (a, c - a) and a phase, one common cycle of c steps."""
         grid = range(self.kmin, GRID + 1)
         for c in sorted({2 * GRID, GRID + self.kmin, 2 * GRID - 2}, reverse=True):
             splits = [a for a in grid if self.kmin <= c - a <= GRID]
-            if not splits:
-                continue
-            state = [(splits[-1], 0) for _ in range(self.L)]
-            best = self.score(self._per_clock_pattern(c, state))
-            for _ in range(2):
-                improved = False
-                for clock in range(self.L):
-                    for a in splits:
-                        for phase in range(0, c, max(1, c // 8)):
-                            if (a, phase) == state[clock]:
-                                continue
-                            trial = state[:clock] + [(a, phase)] + state[clock + 1:]
-                            g = self.score(self._per_clock_pattern(c, trial))
-                            if g > best:
-                                best, state, improved = g, trial, True
-                    if self.out_of_time():
-                        return
-                if not improved:
-                    break
+            if splits and self._ascend_per_clock(c, splits):
+                return
 
-    def _per_clock_pattern(self, c, state):
+    def _ascend_per_clock(self, c: int, splits: list[int]) -> bool:
+        """Coordinate ascent over the clocks' ``(a, phase)`` on a cycle of ``c`` steps, from
+        every clock at ``(splits[-1], 0)``; True when the time ran out."""
+        state = [(splits[-1], 0) for _ in range(self.L)]
+        best = self.score(self._per_clock_pattern(c, state))
+        for _ in range(2):
+            improved = False
+            for clock in range(self.L):
+                best, state, better = self._improve_clock(c, splits, state, clock, best)
+                improved = improved or better
+                if self.out_of_time():
+                    return True
+            if not improved:
+                break
+        return False
+
+    def _improve_clock(self, c: int, splits: list[int], state: list[tuple[int, int]],
+                       clock: int, best: float) -> tuple[float, list[tuple[int, int]], bool]:
+        """Try every ``(a, phase)`` of one clock, keeping each improvement: ``(best, state,
+        improved)``."""
+        improved = False
+        for a in splits:
+            for phase in range(0, c, max(1, c // 8)):
+                if (a, phase) == state[clock]:
+                    continue
+                trial = state[:clock] + [(a, phase)] + state[clock + 1:]
+                g = self.score(self._per_clock_pattern(c, trial))
+                if g > best:
+                    best, state, improved = g, trial, True
+        return best, state, improved
+
+    def _per_clock_pattern(self, c: int, state: list[tuple[int, int]]) -> Pattern:
         T = c * self.delta
         inst = []
         for a, phase in state:
@@ -348,7 +382,7 @@ class _Search:
         return Pattern(T, inst, "per-link cyclic")
 
 
-def _check_bounds(tau_m, tau_M):
+def _check_bounds(tau_m: float, tau_M: float) -> None:
     if not (np.isfinite(tau_M) and tau_M > 0):
         raise InputError(f"tau_M must be finite and > 0, got {tau_M!r}")
     if not (np.isfinite(tau_m) and 0 <= tau_m < tau_M):
@@ -359,8 +393,9 @@ def _check_bounds(tau_m, tau_M):
 FAMILIES = ("periodic", "cyclic", "phased", "per-link")
 
 
-def attack(system, tau_M, tau_m=0.0, seed=0, time_limit=None, min_tau=False,
-           families=FAMILIES, progress=None):
+def attack(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0, seed: int = 0,
+           time_limit: float | None = None, min_tau: bool = False,
+           families: Sequence[str] = FAMILIES, progress: Progress | None = None) -> AttackResult:
     """Search cyclic schedules with intervals in ``(τ_m, τ_M)`` for the largest growth rate.
 
     Parameters
@@ -390,12 +425,14 @@ def attack(system, tau_M, tau_m=0.0, seed=0, time_limit=None, min_tau=False,
     if unknown or not families:
         raise InputError(f"unknown search families {sorted(unknown)} (valid: "
                          f"{', '.join(FAMILIES)})")
-    runs = {"periodic": search.periodic_scan, "cyclic": search.cyclic,
-            "phased": search.phased, "per-link": search.per_clock}
+    runs: Mapping[str, Callable[[], None]] = {
+        "periodic": search.periodic_scan, "cyclic": search.cyclic, "phased": search.phased,
+        "per-link": search.per_clock}
     for name in FAMILIES:
         if name in families and not (name != "periodic" and search.out_of_time()):
             runs[name]()
     g, pattern = search.best
+    assert pattern is not None   # every family scores an admissible pattern first
     result = AttackResult(tau_m, tau_M, g, pattern, dict(search.by_kind), search.evaluations)
     if min_tau and g > 0:
         result.min_tau, result.min_tau_pattern, result.min_tau_note = min_destabilising_tau(
@@ -404,7 +441,9 @@ def attack(system, tau_M, tau_m=0.0, seed=0, time_limit=None, min_tau=False,
     return result
 
 
-def attack_range(system, taus, tau_m=0.0, seed=0, families=FAMILIES, progress=None):
+def attack_range(system: SampledDataSystem, taus: Sequence[float], tau_m: float = 0.0,
+                 seed: int = 0, families: Sequence[str] = FAMILIES,
+                 progress: Progress | None = None) -> list[AttackResult]:
     """:func:`attack` at every ``τ_M`` of ``taus`` (each above ``τ_m``): the worst growth rate
     found as a function of the largest interval.  Returns the list of :class:`AttackResult`."""
     taus = [float(t) for t in taus]
@@ -416,7 +455,9 @@ def attack_range(system, taus, tau_m=0.0, seed=0, families=FAMILIES, progress=No
             for t in taus]
 
 
-def min_destabilising_tau(system, pattern, tau_m=0.0, rel_tol=1e-4, flow=None):
+def min_destabilising_tau(system: SampledDataSystem, pattern: Pattern, tau_m: float = 0.0,
+                          rel_tol: float = 1e-4,
+                          flow: _Flow | None = None) -> tuple[float, Pattern, str]:
     """The smallest ``τ_M`` at which ``pattern``, scaled, still grows: a bisection on the scale
     ``s`` of every interval (``g(s) > 0``), from ``s = 1`` down to the scale at which the
     shortest interval reaches ``τ_m``.
@@ -443,7 +484,8 @@ def min_destabilising_tau(system, pattern, tau_m=0.0, rel_tol=1e-4, flow=None):
     return best.longest_gap() * (1 + 2 * BOUND_MARGIN), best, note
 
 
-def pattern_schedule(pattern, links, duration, tau_m, tau_M):
+def pattern_schedule(pattern: Pattern, links: Sequence[tuple[int, int]], duration: float,
+                     tau_m: float, tau_M: float) -> dict[tuple[int, int], NDArray[np.float64]]:
     """Unroll ``pattern`` into every link's instants on ``[0, duration]``.
 
     Every link samples at ``t = 0`` (2.11); the pattern starts at ``t_s`` (just above ``τ_m``)
@@ -456,7 +498,7 @@ def pattern_schedule(pattern, links, duration, tau_m, tau_M):
         ``{(receiver, sender): ndarray of instants}``.
     """
     start = tau_m * (1 + 1e-6) + 1e-12
-    out = {}
+    out: dict[tuple[int, int], NDArray[np.float64]] = {}
     for link, inst in zip(links, pattern.instants):
         inst = np.asarray(inst, dtype=float)
         cycles = int(math.ceil(duration / pattern.period)) + 2
@@ -478,7 +520,8 @@ def pattern_schedule(pattern, links, duration, tau_m, tau_M):
     return out
 
 
-def write_schedule_csv(instants, path):
+def write_schedule_csv(instants: Mapping[tuple[int, int], Sequence[float] | NDArray[np.float64]],
+                       path: str | PathLike[str]) -> None:
     """Write ``{(receiver, sender): times}`` as ``receiver,sender,time`` rows (the recorded
     schedule of ``sim-validate``, :mod:`sim_validate.schedule`), atomically."""
     from .fileio import atomic_open
@@ -490,8 +533,9 @@ def write_schedule_csv(instants, path):
                 fh.write(f"{i},{j},{float(t)!r}\n")
 
 
-def bracket(network, theta, lam, cbar, tau_m, certified, seed=0, refinements=3,
-            progress=None):
+def bracket(network: Network, theta: float, lam: float, cbar: float, tau_m: float,
+            certified: float | None, seed: int = 0, refinements: int = 3,
+            progress: Progress | None = None) -> dict[str, Any] | None:
     """The bracket ``certified τ_M <= true limit <= smallest destabilising τ_M found``.
 
     The synchronous families run at ``τ = 1.1, 1.25, 1.5, 2, 3 x certified`` until a
@@ -501,7 +545,7 @@ def bracket(network, theta, lam, cbar, tau_m, certified, seed=0, refinements=3,
     times while that lowers it by more than 0.5 %.  The ratio ``certified / found`` (at most
     1) measures what the certificate leaves on the table.
     """
-    from .sampled import consensus_loop
+    from .certify.loop import consensus_loop
 
     if certified is None or not certified > 0:
         return None
@@ -509,7 +553,28 @@ def bracket(network, theta, lam, cbar, tau_m, certified, seed=0, refinements=3,
     if system.n + system.p > ATTACK_STATE_LIMIT:
         raise InputError(f"{network.name}: the loop has {system.n + system.p} states, above the "
                          f"{ATTACK_STATE_LIMIT} the schedule search accepts")
-    best = None
+    best, tau = _first_destabilising(system, tau_m, certified, seed, progress)
+    if best is None:
+        return {"certified": certified, "min_tau": None, "ratio": None, "kind": None,
+                "searched_up_to": tau}
+    best = _refine_bracket(system, best, tau_m, certified, seed, refinements, progress)
+    min_tau = _min_tau(best)
+    return {"certified": certified, "min_tau": min_tau,
+            "ratio": certified / min_tau, "kind": best.pattern.kind,
+            "searched_at": best.tau_M, "growth_rate": best.growth_rate,
+            "note": best.min_tau_note}
+
+
+def _min_tau(result: AttackResult) -> float:
+    """The scaled-down ``τ_M`` of a destabilising result of ``attack(..., min_tau=True)``."""
+    assert result.min_tau is not None   # set by attack for every destabilising pattern
+    return result.min_tau
+
+
+def _first_destabilising(system: SampledDataSystem, tau_m: float, certified: float, seed: int,
+                         progress: Progress | None) -> tuple[AttackResult | None, float]:
+    """The synchronous families at ``1.1 ... 3 x certified`` (those above ``τ_m``) until one
+    is destabilising: ``(its result or None, the last τ_M tried)``."""
     tau = certified
     for factor in (1.1, 1.25, 1.5, 2.0, 3.0):
         tau = factor * certified
@@ -518,22 +583,23 @@ def bracket(network, theta, lam, cbar, tau_m, certified, seed=0, refinements=3,
         result = attack(system, tau, tau_m, seed=seed, min_tau=True,
                         families=("periodic", "cyclic"), progress=progress)
         if result.destabilising:
-            best = result
-            break
-    if best is None:
-        return {"certified": certified, "min_tau": None, "ratio": None, "kind": None,
-                "searched_up_to": tau}
+            return result, tau
+    return None, tau
+
+
+def _refine_bracket(system: SampledDataSystem, best: AttackResult, tau_m: float,
+                    certified: float, seed: int, refinements: int,
+                    progress: Progress | None) -> AttackResult:
+    """Every family just below the smallest destabilising ``τ_M`` found, up to
+    ``refinements`` times while that lowers it by more than 0.5 %."""
     for _ in range(refinements):
-        tau = best.min_tau * (1 - 5e-3)
+        tau = _min_tau(best) * (1 - 5e-3)
         if tau <= max(tau_m, certified):
             break
         result = attack(system, tau, tau_m, seed=seed, min_tau=True, progress=progress)
-        if not result.destabilising or result.min_tau >= best.min_tau * (1 - 5e-3):
-            if result.destabilising and result.min_tau < best.min_tau:
+        if not result.destabilising or _min_tau(result) >= _min_tau(best) * (1 - 5e-3):
+            if result.destabilising and _min_tau(result) < _min_tau(best):
                 best = result
             break
         best = result
-    return {"certified": certified, "min_tau": best.min_tau,
-            "ratio": certified / best.min_tau, "kind": best.pattern.kind,
-            "searched_at": best.tau_M, "growth_rate": best.growth_rate,
-            "note": best.min_tau_note}
+    return best

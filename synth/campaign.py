@@ -32,17 +32,28 @@ Progress
     running and failed counts; the bar shows the rate and the time left.
 """
 
+from __future__ import annotations
+
 import csv
 import io
 import math
 import os
 import sys
 import time
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
+from contextlib import AbstractContextManager
 from dataclasses import dataclass
+from os import PathLike
 from pathlib import Path
+from typing import IO, TYPE_CHECKING, Any
 
 from .exceptions import InputError, SynthError
 from .fileio import atomic_write_text, dumps_json
+
+if TYPE_CHECKING:
+    from distributed import Client
+
+    from .progress import Progress
 
 __all__ = ["Column", "Campaign", "Engine", "run_campaign", "read_rows", "prepare_folder",
            "one_blas_thread",
@@ -57,6 +68,13 @@ CONNECT_TIMEOUT = 5.0
 HOST_GRACE = 15.0
 
 _KINDS = ("int", "float", "bool", "str")
+
+#: One row of a campaign's table (column name -> value), one task's parameters, a task.
+Row = dict[str, Any]
+Params = dict[str, Any]
+Task = tuple[int, Params]
+#: A task's function: ``function(context, params) -> row``.
+TaskFunction = Callable[[Any, Params], Row]
 
 
 class CampaignError(SynthError, RuntimeError):
@@ -76,11 +94,12 @@ class Column:
     name: str
     kind: str = "float"
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.kind not in _KINDS:
             raise InputError(f"column {self.name}: unknown kind {self.kind!r}")
 
-    def render(self, value):
+    def render(self, value: Any) -> str:
+        """The field of ``value`` in ``rows.csv`` (``repr`` of a float; empty for None)."""
         if value is None:
             return ""
         if self.kind == "float":
@@ -92,7 +111,8 @@ class Column:
             return "true" if value else "false"
         return str(value)
 
-    def parse(self, text):
+    def parse(self, text: str) -> int | float | bool | str | None:
+        """The value of a field of ``rows.csv`` (the inverse of :meth:`render`)."""
         if text == "":
             return None
         if self.kind == "float":
@@ -127,11 +147,11 @@ class Campaign:
 
     name: str
     key: str
-    columns: tuple
-    parameters: dict
+    columns: Sequence[Column]
+    parameters: dict[str, Any]
     passed: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         self.columns = tuple(self.columns)
         names = [c.name for c in self.columns]
         if self.key not in names:
@@ -139,22 +159,25 @@ class Campaign:
         if len(set(names)) != len(names):
             raise InputError(f"{self.name}: duplicate column names")
 
-    def manifest(self, tasks):
+    def manifest(self, tasks: int) -> dict[str, Any]:
+        """The folder's ``manifest.json`` for ``tasks`` tasks."""
         return {"campaign": self.name, "key": self.key,
                 "columns": [[c.name, c.kind] for c in self.columns],
                 "parameters": self.parameters, "tasks": tasks}
 
-    def line(self, row):
+    def line(self, row: Mapping[str, Any]) -> str:
+        """One line of ``rows.csv`` (with its newline)."""
         buffer = io.StringIO()
         csv.writer(buffer, lineterminator="\n").writerow(
             [c.render(row.get(c.name)) for c in self.columns])
         return buffer.getvalue()
 
-    def header(self):
+    def header(self) -> str:
+        """The header line of ``rows.csv`` (with its newline)."""
         return ",".join(c.name for c in self.columns) + "\n"
 
 
-def read_rows(directory, campaign):
+def read_rows(directory: str | PathLike[str], campaign: Campaign) -> dict[Any, Row]:
     """The complete rows of ``directory/rows.csv`` (``{key: row}``), dropping a torn last line.
     """
     path = Path(directory) / "rows.csv"
@@ -169,7 +192,7 @@ def read_rows(directory, campaign):
     if lines[0] + "\n" != campaign.header():
         raise InputError(f"{path}: its columns are not this campaign's "
                          f"({lines[0][:60]!r})")
-    rows = {}
+    rows: dict[Any, Row] = {}
     for number, fields in enumerate(csv.reader(lines[1:]), start=2):
         if len(fields) != len(campaign.columns):
             raise InputError(f"{path}:{number}: {len(fields)} fields, expected "
@@ -182,7 +205,7 @@ def read_rows(directory, campaign):
     return rows
 
 
-def _difference(found, wanted):
+def _difference(found: Mapping[str, Any], wanted: Mapping[str, Any]) -> str | None:
     """The first field in which two manifests differ (for ``parameters``: which keys), or
     None."""
     for field in ("campaign", "key", "columns", "parameters", "tasks"):
@@ -195,7 +218,8 @@ def _difference(found, wanted):
     return None
 
 
-def prepare_folder(directory, campaign, n_tasks, resume, what="campaign"):
+def prepare_folder(directory: str | PathLike[str], campaign: Campaign, n_tasks: int,
+                   resume: bool, what: str = "campaign") -> dict[Any, Row]:
     """Create a campaign's folder with its manifest, or check the one to resume.
 
     Returns the rows already done (``{key: row}``; empty for a new folder).  Refused with an
@@ -232,7 +256,8 @@ def prepare_folder(directory, campaign, n_tasks, resume, what="campaign"):
     return {}
 
 
-def _call_chunk(name, function, context, chunk):
+def _call_chunk(name: str, function: TaskFunction, context: Any,
+                chunk: Sequence[Task]) -> list[tuple[int, Row]]:
     """Run a chunk of ``(key, params)`` tasks on a worker: ``[(key, row), ...]``; a task that
     raises fails the chunk with a :class:`CampaignError` naming its key (see
     :func:`_guarded`)."""
@@ -240,7 +265,7 @@ def _call_chunk(name, function, context, chunk):
         return [(key, _guarded(name, key, function, context, params)) for key, params in chunk]
 
 
-def one_blas_thread():
+def one_blas_thread() -> AbstractContextManager[Any]:
     """Every task runs with one BLAS/OpenMP thread, in this process and on any worker.
 
     A matrix product split over several threads can round differently from a single-threaded
@@ -264,7 +289,7 @@ CHUNK_LIMIT = 16
 CHUNK_SHARE = 2
 
 
-def _chunks(tasks, workers):
+def _chunks(tasks: Sequence[Task], workers: int) -> list[Sequence[Task]]:
     """Consecutive chunks of ``tasks``, each of ``remaining // (CHUNK_SHARE * workers)`` tasks,
     between 1 and :data:`CHUNK_LIMIT` (guided self-scheduling, Polychronopoulos & Kuck 1987).
 
@@ -272,7 +297,8 @@ def _chunks(tasks, workers):
     them out in order, so a worker that finishes early idles for one task at most, not for a
     whole chunk (~0.5 s for the default example's chunks of 16).
     """
-    chunks, start, share = [], 0, max(1, CHUNK_SHARE * workers)
+    chunks: list[Sequence[Task]] = []
+    start, share = 0, max(1, CHUNK_SHARE * workers)
     while start < len(tasks):
         size = max(1, min(CHUNK_LIMIT, (len(tasks) - start) // share))
         chunks.append(tasks[start:start + size])
@@ -280,7 +306,7 @@ def _chunks(tasks, workers):
     return chunks
 
 
-def _connect(address):
+def _connect(address: str) -> Client:
     """A client of the scheduler at ``address``, or InputError within CONNECT_TIMEOUT."""
     from distributed import Client
 
@@ -293,7 +319,7 @@ def _connect(address):
         raise InputError(f"--scheduler {address}: {exc}") from None
 
 
-def probe_scheduler(scheduler=None):
+def probe_scheduler(scheduler: str | None = None) -> None:
     """Refuse, before any work, a scheduler (given or ``$DASK_SCHEDULER_ADDRESS``) that does
     not answer within :data:`CONNECT_TIMEOUT` (:class:`~synth.exceptions.InputError`)."""
     address = scheduler or os.environ.get(SCHEDULER_ENV)
@@ -310,9 +336,9 @@ class _DaskEngine:
     cluster and exits (it is killed after :data:`HOST_GRACE` seconds otherwise).
     """
 
-    def __init__(self, jobs, scheduler, preload=()):
-        self.host = None
-        self._client = None
+    def __init__(self, jobs: int, scheduler: str | None, preload: Sequence[str] = ()) -> None:
+        self.host: Any = None   # the host's subprocess.Popen
+        self._client: Client | None = None
         if scheduler:
             self._client = _connect(scheduler)
             return
@@ -330,7 +356,7 @@ class _DaskEngine:
             start_new_session=True, preexec_fn=die_with_parent)
 
     @property
-    def client(self):
+    def client(self) -> Client:
         """The Dask client (connecting to the local cluster's host when first asked)."""
         if self._client is None:
             try:
@@ -349,7 +375,8 @@ class _DaskEngine:
                 raise
         return self._client
 
-    def run(self, name, function, context, tasks):
+    def run(self, name: str, function: TaskFunction, context: Any,
+            tasks: Iterable[Task]) -> Iterator[tuple[int, Row]]:
         """Submit the tasks and yield ``(key, row)`` as they complete (see :class:`Engine`).
         """
         from distributed import as_completed
@@ -380,7 +407,7 @@ class _DaskEngine:
                 fut.release()
             shared.release()
 
-    def close(self):
+    def close(self) -> None:
         try:
             if self._client is not None:
                 self._client.close()
@@ -396,8 +423,11 @@ class _DaskEngine:
                 self._log.close()
 
 
-def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
-                 directory=None, resume=False, progress=None, engine=None):
+def run_campaign(campaign: Campaign, function: TaskFunction, context: Any,
+                 tasks: Sequence[Task], *, jobs: int = 1, scheduler: str | None = None,
+                 directory: str | PathLike[str] | None = None, resume: bool = False,
+                 progress: Progress | None = None,
+                 engine: Engine | None = None) -> dict[Any, Row]:
     """Run the tasks and return ``{key: row}`` for all of them.
 
     Parameters
@@ -439,8 +469,8 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
     own = engine is None and bool(todo)
     try:
         if todo:
-            engine = (Engine(jobs, scheduler, preload=(function.__module__,)) if own
-                      else engine)
+            if engine is None:   # own
+                engine = Engine(jobs, scheduler, preload=(function.__module__,))
             results = engine.run(campaign.name, function, context, todo)
             for finished, (key, row) in enumerate(results, start=1):
                 _record(campaign, key, row, rows, stream)
@@ -449,7 +479,7 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
     finally:
         if stream is not None:
             stream.close()
-        if own:
+        if own and engine is not None:   # None: Engine() itself raised
             engine.close()
     if directory is not None:
         table = campaign.header() + "".join(campaign.line(rows[k]) for k in sorted(rows))
@@ -457,7 +487,8 @@ def run_campaign(campaign, function, context, tasks, *, jobs=1, scheduler=None,
     return {k: rows[k] for k in sorted(rows)}
 
 
-def _rows_done(campaign, tasks, directory, resume):
+def _rows_done(campaign: Campaign, tasks: Sequence[Task],
+               directory: str | PathLike[str] | None, resume: bool) -> dict[Any, Row]:
     """The rows already on disk (``{key: row}``, none without ``directory``), after checking
     the task keys and the folder (:func:`prepare_folder`)."""
     keys = [k for k, _ in tasks]
@@ -472,7 +503,7 @@ def _rows_done(campaign, tasks, directory, resume):
     return done
 
 
-def _open_rows(path, campaign):
+def _open_rows(path: Path, campaign: Campaign) -> IO[str]:
     """``rows.csv`` opened for appending: with its header when new, without a torn last line
     when resumed."""
     fresh = not path.exists() or path.stat().st_size == 0
@@ -485,14 +516,15 @@ def _open_rows(path, campaign):
     return stream
 
 
-def _truncate_torn_line(path):
+def _truncate_torn_line(path: Path) -> None:
     data = path.read_bytes()
     if data and not data.endswith(b"\n"):
         with open(path, "r+b") as fh:
             fh.truncate(data.rfind(b"\n") + 1)
 
 
-def _record(campaign, key, row, rows, stream):
+def _record(campaign: Campaign, key: int, row: Mapping[str, Any], rows: dict[Any, Row],
+            stream: IO[str] | None) -> None:
     row = dict(row)
     row[campaign.key] = key
     rows[key] = {c.name: c.parse(c.render(row.get(c.name))) for c in campaign.columns}
@@ -501,7 +533,7 @@ def _record(campaign, key, row, rows, stream):
         stream.flush()
 
 
-def _status(campaign, rows, pending):
+def _status(campaign: Campaign, rows: Mapping[Any, Row], pending: int) -> str:
     """The progress line's text: tasks pending and rows that failed (``campaign.passed``)."""
     text = f"{pending} pending"
     if campaign.passed:
@@ -524,23 +556,26 @@ class Engine:
     imports.  A given scheduler's workers import them at their first task, as usual.
     """
 
-    def __init__(self, jobs=1, scheduler=None, preload=()):
+    def __init__(self, jobs: int = 1, scheduler: str | None = None,
+                 preload: Sequence[str] = ()) -> None:
         scheduler = scheduler or os.environ.get(SCHEDULER_ENV) or None
-        self.dask = (None if (jobs == 1 and not scheduler)
+        self.dask: _DaskEngine | None = (None if (jobs == 1 and not scheduler)
                      else _DaskEngine(jobs, scheduler, tuple(preload)))
 
-    def __enter__(self):
+    def __enter__(self) -> Engine:
         return self
 
-    def __exit__(self, *exc):
+    def __exit__(self, *exc: object) -> None:
         self.close()
 
-    def close(self):
+    def close(self) -> None:
+        """Stop what the engine started (a local cluster); a given scheduler keeps running."""
         if self.dask is not None:
             self.dask.close()
             self.dask = None
 
-    def run(self, name, function, context, tasks):
+    def run(self, name: str, function: TaskFunction, context: Any,
+            tasks: Iterable[Task]) -> Iterator[tuple[int, Row]]:
         """Yield ``(key, row)`` for ``tasks`` (``(key, params)`` pairs) as they finish (in
         key order in this process).  A task that raises stops the batch with a
         :class:`CampaignError` naming its key (a :class:`~synth.exceptions.SynthError` passes
@@ -552,13 +587,15 @@ class Engine:
             return
         yield from self.dask.run(name, function, context, tasks)
 
-    def map(self, function, context, params, name="tasks"):
+    def map(self, function: TaskFunction, context: Any, params: Sequence[Params],
+            name: str = "tasks") -> list[Row]:
         """``[function(context, p) for p in params]``, evaluated on the engine."""
         rows = dict(self.run(name, function, context, list(enumerate(params))))
         return [rows[k] for k in range(len(params))]
 
 
-def _guarded(name, key, function, context, params):
+def _guarded(name: str, key: int, function: TaskFunction, context: Any,
+             params: Params) -> Row:
     try:
         return function(context, params)
     except SynthError:

@@ -8,7 +8,7 @@
     (Figure 2.3, ``tau_M = 0.1 s``).  GRAPH is a graph file or the name of an embedded example
     (``synth examples`` lists them).
 ``synth certify GRAPH --theta T --lambda L --cbar C``, ``synth tune GRAPH``
-    The certificate engine (:mod:`synth.netcert`) on given gains, and its tuner.
+    The certificate engine (:mod:`synth.certify.network`) on given gains, and its tuner.
 ``synth sweep [GRAPH] [--theta GRID] [--lambda GRID] [--cbar GRID] [--tau-M GRID] [--out DIR]``
     The certificate engine on a grid, beside the synchronous periodic limit, with a stability
     map (:mod:`synth.sweep`; campaigns of :mod:`synth.campaign`: ``--jobs``, ``--resume``).
@@ -32,6 +32,7 @@ import sys
 from collections.abc import Sequence
 
 from . import __version__
+from .certify.network import NETWORK_METHODS  # the network commands' --method choices
 from .cliutil import (
     Parser,
     add_campaign_options,
@@ -46,7 +47,6 @@ from .cliutil import (
 )
 from .exceptions import InputError
 from .fileio import dumps_json
-from .netcert import NETWORK_METHODS  # the network commands' --method choices
 
 __all__ = ["get_parser", "main"]
 
@@ -293,38 +293,45 @@ def _sampling(args, graphs):
 
 
 def _cmd_gains(args, out):
-    from .progress import progress_for
-    from .report import (
-        format_analytic_decay,
-        format_design_card,
-        format_theorem24,
-        format_theorem29,
-    )
-
     graphs = _resolve(args.graphs)
     sampling = _sampling(args, graphs)
     options = dict(tau_m=sampling.tau_m, delta0=args.delta0, dimension=args.dimension,
                    formulas=args.formulas, omega_method=args.omega_method)
     if len(graphs) > 1:
-        from .theorem29 import theorem29
+        return _gains_switching(args, out, graphs, sampling, options)
+    return _gains_one_graph(args, out, graphs, sampling, options)
 
-        result = theorem29([net for net, _ in graphs], sampling.tau_M, **options)
-        cert, note = None, None
+
+def _gains_switching(args, out, graphs, sampling, options):
+    """``synth gains`` on a switching set: Theorem 29, after the certificate of
+    :mod:`synth.switched` (unless ``--analytic-only``)."""
+    from .report import format_theorem29
+    from .theorem29 import theorem29
+
+    result = theorem29([net for net, _ in graphs], sampling.tau_M, **options)
+    cert, note = None, None
+    if not args.analytic_only:
+        cert, note = _switching_card(args, graphs, sampling)
+    if args.json:
+        data = result.to_dict()
+        data["sampling"] = sampling.as_dict()
+        data["certified"] = None if cert is None else _without_timings(cert.as_dict())
+        if note is not None:
+            data["certified_note"] = note
+        out.write(dumps_json(data) + "\n")
+    else:
+        text = format_theorem29(result)
         if not args.analytic_only:
-            cert, note = _switching_card(args, graphs, sampling)
-        if args.json:
-            data = result.to_dict()
-            data["sampling"] = sampling.as_dict()
-            data["certified"] = None if cert is None else _without_timings(cert.as_dict())
-            if note is not None:
-                data["certified_note"] = note
-            out.write(dumps_json(data) + "\n")
-        else:
-            text = format_theorem29(result)
-            if not args.analytic_only:
-                text = _switching_card_text(cert, note, result) + "\n\n" + text
-            out.write(text + "\n")
-        return 0 if cert is None or cert.certified else 3
+            text = _switching_card_text(cert, note, result) + "\n\n" + text
+        out.write(text + "\n")
+    return 0 if cert is None or cert.certified else 3
+
+
+def _gains_one_graph(args, out, graphs, sampling, options):
+    """``synth gains`` on one graph: the design card (unless ``--analytic-only``), then
+    Theorem 24."""
+    from .progress import progress_for
+    from .report import format_theorem24
     from .theorem24 import theorem24
 
     network, example = graphs[0]
@@ -353,6 +360,14 @@ def _cmd_gains(args, out):
     if card is None:
         out.write(format_theorem24(result, example) + "\n")
         return status
+    out.write(_design_card_text(card, result, example) + "\n")
+    return status
+
+
+def _design_card_text(card, result, example):
+    """The design card, then Theorem 24 with the decay rate the simulation check measured."""
+    from .report import format_analytic_decay, format_design_card, format_theorem24
+
     alpha = alpha_note = None
     if card.validation is not None and card.validation.get("alpha_2_23") is not None:
         alpha = card.validation["alpha_2_23"]
@@ -362,11 +377,9 @@ def _cmd_gains(args, out):
         alpha_note = "no simulation check ran to evaluate it"
     header = (f"Theorem 24 — the thesis's analytic guarantee, not a design (formula set "
               f"'{result.formulas}')")
-    text = (format_design_card(card, result) + "\n\n" + "=" * 78 + "\n" + format_theorem24(
+    return (format_design_card(card, result) + "\n\n" + "=" * 78 + "\n" + format_theorem24(
         result, example, header=header,
         guarantee_lines=format_analytic_decay(result, alpha, alpha_note)))
-    out.write(text + "\n")
-    return status
 
 
 def _switching_card(args, graphs, sampling):
@@ -454,7 +467,7 @@ def _format_certificate(c, sampling):
 
 
 def _cmd_certify(args, out):
-    from .netcert import certify_network
+    from .certify.network import certify_network
     from .progress import progress_for
 
     if args.loop is not None:
@@ -499,8 +512,8 @@ def _cmd_certify(args, out):
 
 
 def _certify_lifted_network(args, network, sampling, formation, progress):
-    """``--method lifted`` on a graph (:func:`synth.netcert.certify_network_lifted`)."""
-    from .netcert import certify_network_lifted
+    """``--method lifted`` on a graph (:func:`synth.certify.network.certify_network_lifted`)."""
+    from .certify.network import certify_network_lifted
 
     for flag, value in (("--delta0", args.delta0), ("--no-decompose", args.no_decompose or None)):
         if value is not None:
@@ -573,48 +586,19 @@ def _loop_sampling(args, loop):
 
 
 def _cmd_certify_loop(args, out):
-    from .certify import certify, max_tau_M
-    from .lifted import certify_lifted, max_tau_lifted
-    from .loopfile import LOOP_METHODS, applicability, read_loop_file
+    from .loopfile import read_loop_file
     from .progress import progress_for
 
-    if args.graph or any(v is not None for v in (args.theta, args.lam, args.cbar)):
-        raise InputError("--loop takes no GRAPH and no gains (the loop's K is in the file)")
-    for flag, value in (("--formation", args.formation), ("--delta0", args.delta0),
-                        ("--attack", args.attack or None), ("--decay", args.decay or None)):
-        if value is not None:
-            raise InputError(f"{flag} is not available with --loop")
+    _check_loop_options(args)
     loop = read_loop_file(args.loop)
     tau_m, tau_M = _loop_sampling(args, loop)
-    if args.method == "auto":
-        methods = list(LOOP_METHODS)
-    elif args.method in LOOP_METHODS:
-        methods = [args.method]
-    else:
-        raise InputError(f"--method {args.method} certifies networks, not a loop (valid with "
-                         f"--loop: auto, {', '.join(LOOP_METHODS)})")
+    methods = _loop_methods(args)
     rows = []
     with progress_for(args, "synth certify (loop)", unit="LMI") as progress:
         for method in methods:
-            applies, reason = applicability(loop, method, tau_m)
-            row = {"method": method, "applies": applies}
-            if not applies:
-                row["reason"] = reason
-                rows.append(row)
-                continue
-            if method == "lifted":
-                c = certify_lifted(loop.system, tau_M, tau_m)
-            else:
-                c = certify(loop.system, tau_M, tau_m, method)
-            row.update(certified=c.certified, status=c.status, margin=c.margin)
-            if args.max_tau_M:
-                if method == "lifted":
-                    best, _ = max_tau_lifted(loop.system, tau_m, hi=tau_M, progress=progress)
-                else:
-                    best, _ = max_tau_M(loop.system, tau_m, method, progress=progress)
-                row["tau_M_max"] = best
+            row = _certify_loop_method(args, loop, method, tau_m, tau_M, progress)
             rows.append(row)
-            if progress is not None:
+            if row["applies"] and progress is not None:
                 progress.update(1, status=method)
     certified = any(r.get("certified") for r in rows)
     data = {"loop": loop.as_dict(), "tau_m": tau_m, "tau_M": tau_M, "methods": rows,
@@ -625,10 +609,58 @@ def _cmd_certify_loop(args, out):
     return 0 if certified else 3
 
 
+def _check_loop_options(args):
+    """Refuse the options of ``synth certify --loop`` that belong to a graph."""
+    if args.graph or any(v is not None for v in (args.theta, args.lam, args.cbar)):
+        raise InputError("--loop takes no GRAPH and no gains (the loop's K is in the file)")
+    for flag, value in (("--formation", args.formation), ("--delta0", args.delta0),
+                        ("--attack", args.attack or None), ("--decay", args.decay or None)):
+        if value is not None:
+            raise InputError(f"{flag} is not available with --loop")
+
+
+def _loop_methods(args):
+    """The methods of ``synth certify --loop --method``: every loop method for ``auto``."""
+    from .loopfile import LOOP_METHODS
+
+    if args.method == "auto":
+        return list(LOOP_METHODS)
+    if args.method in LOOP_METHODS:
+        return [args.method]
+    raise InputError(f"--method {args.method} certifies networks, not a loop (valid with "
+                     f"--loop: auto, {', '.join(LOOP_METHODS)})")
+
+
+def _certify_loop_method(args, loop, method, tau_m, tau_M, progress):
+    """One method's row of ``synth certify --loop``: whether it applies (else why not), its
+    verdict and, with ``--max-tau-M``, its largest certified tau_M."""
+    from .certify import certify, max_tau_M
+    from .certify.lifted import certify_lifted, max_tau_lifted
+    from .loopfile import applicability
+
+    applies, reason = applicability(loop, method, tau_m)
+    row = {"method": method, "applies": applies}
+    if not applies:
+        row["reason"] = reason
+        return row
+    if method == "lifted":
+        c = certify_lifted(loop.system, tau_M, tau_m)
+    else:
+        c = certify(loop.system, tau_M, tau_m, method)
+    row.update(certified=c.certified, status=c.status, margin=c.margin)
+    if args.max_tau_M:
+        if method == "lifted":
+            best, _ = max_tau_lifted(loop.system, tau_m, hi=tau_M, progress=progress)
+        else:
+            best, _ = max_tau_M(loop.system, tau_m, method, progress=progress)
+        row["tau_M_max"] = best
+    return row
+
+
 def _cmd_attack(args, out):
     from .attack import attack, pattern_schedule, write_schedule_csv
+    from .certify.loop import consensus_loop, link_weights
     from .progress import progress_for
-    from .sampled import consensus_loop, link_weights
 
     if args.loop is not None:
         return _cmd_attack_loop(args, out)
@@ -744,7 +776,7 @@ def _format_tune(t, sampling):
 
 def _cmd_tune(args, out):
     from .campaign import probe_scheduler
-    from .netcert import tune
+    from .certify.tune import tune
     from .progress import progress_for
 
     network, graphs = _one_graph(args.graph)

@@ -20,15 +20,20 @@ checks it.
 This module knows nothing of the simulator (:mod:`sim_validate`), which imports it.
 """
 
+from __future__ import annotations
+
 import itertools
 import math
 import numbers
+from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .exceptions import InputError
-from .guarantees import guarantee
+from .guarantees import Guarantee, guarantee
 
 __all__ = ["check_radii", "Assumption40", "assumption_40", "check_assumption_40",
            "theorem42_status", "theorem42_line", "agent_name", "pair_name",
@@ -38,7 +43,7 @@ __all__ = ["check_radii", "Assumption40", "assumption_40", "check_assumption_40"
 PERIOD_SAMPLES = 3600
 
 
-def check_radii(R, r):
+def check_radii(R: float, r: float) -> tuple[float, float]:
     """Validate the detection radius ``R`` (Assumption 38) and the safety radius ``r`` of (3.11).
 
     Parameters
@@ -64,7 +69,7 @@ def check_radii(R, r):
     >>> check_radii(2, 0.25)
     (2.0, 0.25)
     """
-    values = []
+    values: list[float] = []
     for name, value in (("detection radius R", R), ("safety radius r", r)):
         if isinstance(value, bool) or not isinstance(value, (numbers.Real, np.integer,
                                                              np.floating)):
@@ -80,12 +85,12 @@ def check_radii(R, r):
     return R, r
 
 
-def agent_name(i):
+def agent_name(i: int) -> str:
     """``"the leader"`` for 0, ``"follower i"`` otherwise."""
     return "the leader" if i == 0 else f"follower {i}"
 
 
-def pair_name(i, j):
+def pair_name(i: int, j: int) -> str:
     """``"followers 2 and 3"`` or ``"the leader and follower 1"`` (agents in any order)."""
     i, j = sorted((int(i), int(j)))
     return f"the leader and follower {j}" if i == 0 else f"followers {i} and {j}"
@@ -116,7 +121,7 @@ class Assumption40:
 
     holds: bool
     R: float
-    pair: tuple | None = None
+    pair: tuple[int, int] | None = None
     distance: float | None = None
     kind: str | None = None
     time: float | None = None
@@ -124,10 +129,11 @@ class Assumption40:
     min_formation_distance: float = math.inf
 
     @property
-    def message(self):
+    def message(self) -> str:
         """One line describing the violation (empty when the assumption holds)."""
         if self.holds:
             return ""
+        assert self.pair is not None   # a violation names its pair
         who = pair_name(*self.pair)
         if self.kind == "initial":
             return (f"Assumption 40: {who} start {self.distance:.4g} m apart, within "
@@ -136,7 +142,7 @@ class Assumption40:
         return (f"Assumption 40: {who} are {self.distance:.4g} m apart in the desired "
                 f"formation{when}, within R = {self.R:g} m")
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """A JSON-ready dictionary."""
         return {"holds": self.holds, "R": self.R,
                 "pair": None if self.pair is None else list(self.pair),
@@ -146,11 +152,11 @@ class Assumption40:
                 "message": self.message}
 
 
-def _finite_or_none(x):
+def _finite_or_none(x: float) -> float | None:
     return float(x) if math.isfinite(x) else None
 
 
-def _array(value, name, shape_text, ndim):
+def _array(value: ArrayLike, name: str, shape_text: str, ndim: int) -> NDArray[np.float64]:
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -162,7 +168,8 @@ def _array(value, name, shape_text, ndim):
     return arr
 
 
-def _closest_pair(points):
+def _closest_pair(points: NDArray[np.float64]
+                  ) -> tuple[float, tuple[int, int] | None, int | None]:
     """``(distance, (i, j), k)`` of the closest pair over a stack ``(K, n, m)`` of points.
 
     ``k`` is the first sample at which that pair is (to rounding) at its closest.
@@ -180,31 +187,56 @@ def _closest_pair(points):
     return dmin, pairs[p], k
 
 
-def _offset_grid(formation_offsets, N, m, period, samples, times):
+#: Offsets as ``(times or None, array (K, N, m))``.
+_OffsetGrid = tuple[NDArray[np.floating[Any]] | None, NDArray[np.float64]]
+
+
+def _offset_grid(formation_offsets: ArrayLike | Callable[[float], ArrayLike], N: int, m: int,
+                 period: float | None, samples: int, times: ArrayLike | None) -> _OffsetGrid:
     """Offsets as ``(times or None, array (K, N, m))``."""
     if callable(formation_offsets):
-        if period is None:
-            raise InputError("a time-varying formation (callable offsets) needs its period")
-        if isinstance(period, bool) or not isinstance(period, numbers.Real) or \
-                not math.isfinite(period) or period <= 0:
-            raise InputError(f"the formation period must be finite and > 0, got {period!r}")
-        if isinstance(samples, bool) or not isinstance(samples, numbers.Integral) or \
-                samples < 1:
-            raise InputError(f"samples must be a positive integer, got {samples!r}")
-        grid_t = np.arange(int(samples)) * (float(period) / int(samples))
-        grid = []
-        for t in grid_t:
-            try:
-                grid.append(np.asarray(formation_offsets(float(t)), dtype=float))
-            except (TypeError, ValueError) as exc:
-                raise InputError(f"formation offsets at t = {t:g}: {exc}") from None
+        return _callable_offsets(formation_offsets, N, m, period, samples)
+    return _sampled_offsets(formation_offsets, N, m, times)
+
+
+def _check_period(period: float | None, samples: int) -> float:
+    """The period (returned as a float) and the grid points per period of a callable
+    formation."""
+    if period is None:
+        raise InputError("a time-varying formation (callable offsets) needs its period")
+    if isinstance(period, bool) or not isinstance(period, numbers.Real) or \
+            not math.isfinite(period) or period <= 0:
+        raise InputError(f"the formation period must be finite and > 0, got {period!r}")
+    if isinstance(samples, bool) or not isinstance(samples, numbers.Integral) or \
+            samples < 1:
+        raise InputError(f"samples must be a positive integer, got {samples!r}")
+    return float(period)
+
+
+def _callable_offsets(formation_offsets: Callable[[float], ArrayLike], N: int, m: int,
+                      period: float | None, samples: int) -> _OffsetGrid:
+    """A callable formation on the grid ``t_k = k · period / samples``."""
+    T = _check_period(period, samples)
+    grid_t = np.arange(int(samples)) * (T / int(samples))
+    values: list[NDArray[np.float64]] = []
+    for t in grid_t:
         try:
-            grid = np.array(grid, dtype=float)
-        except ValueError:
-            grid = np.zeros(0)
-        if grid.shape != (grid_t.size, N, m) or not np.all(np.isfinite(grid)):
-            raise InputError(f"the formation offsets must be finite arrays of shape ({N}, {m})")
-        return grid_t, grid
+            values.append(np.asarray(formation_offsets(float(t)), dtype=float))
+        except (TypeError, ValueError) as exc:
+            raise InputError(f"formation offsets at t = {t:g}: {exc}") from None
+    try:
+        grid = np.array(values, dtype=float)
+    except ValueError:
+        grid = np.zeros(0)
+    if grid.shape != (grid_t.size, N, m) or not np.all(np.isfinite(grid)):
+        raise InputError(f"the formation offsets must be finite arrays of shape ({N}, {m})")
+    return grid_t, grid
+
+
+def _sampled_offsets(formation_offsets: ArrayLike, N: int, m: int,
+                     times: ArrayLike | None) -> _OffsetGrid:
+    """A fixed formation ``(N, m)``, or offsets sampled over time ``(K, N, m)`` with their
+    optional instants."""
     arr = _array(formation_offsets, "formation offsets", f"({N}, {m}) or (K, {N}, {m})",
                  np.ndim(formation_offsets))
     if arr.shape == (N, m):
@@ -221,8 +253,10 @@ def _offset_grid(formation_offsets, N, m, period, samples, times):
                      f"{arr.shape}")
 
 
-def assumption_40(initial_positions, leader_position, formation_offsets, R, period=None,
-                  samples=PERIOD_SAMPLES, times=None):
+def assumption_40(initial_positions: ArrayLike, leader_position: ArrayLike,
+                  formation_offsets: ArrayLike | Callable[[float], ArrayLike], R: float,
+                  period: float | None = None, samples: int = PERIOD_SAMPLES,
+                  times: ArrayLike | None = None) -> Assumption40:
     """Evaluate Assumption 40 without raising; see :func:`check_assumption_40`.
 
     Returns
@@ -252,8 +286,10 @@ def assumption_40(initial_positions, leader_position, formation_offsets, R, peri
     return Assumption40(True, **common)
 
 
-def check_assumption_40(initial_positions, leader_position, formation_offsets, R, period=None,
-                        samples=PERIOD_SAMPLES, times=None):
+def check_assumption_40(initial_positions: ArrayLike, leader_position: ArrayLike,
+                        formation_offsets: ArrayLike | Callable[[float], ArrayLike], R: float,
+                        period: float | None = None, samples: int = PERIOD_SAMPLES,
+                        times: ArrayLike | None = None) -> Assumption40:
     """Check Assumption 40: ``||r_i(0) - r_j(0)|| > R`` for every pair, and the desired
     formation keeps every inter-agent distance above ``R``.
 
@@ -323,7 +359,7 @@ def check_assumption_40(initial_positions, leader_position, formation_offsets, R
     return status
 
 
-def theorem42_status(formulas="corrected"):
+def theorem42_status(formulas: str = "corrected") -> Guarantee:
     """The status of Theorem 42 (collision-free practical formation tracking under (3.15)).
 
     Not established under either formula set (read from the verdicts the proof checker
@@ -343,7 +379,8 @@ def theorem42_status(formulas="corrected"):
     return guarantee("Theorem 42", formulas)
 
 
-def theorem42_line(min_distance, r, lower_bound=None):
+def theorem42_line(min_distance: float | None, r: float,
+                   lower_bound: float | None = None) -> str:
     """The one-line Theorem 42 status printed next to a simulated run.
 
     Parameters

@@ -5,18 +5,18 @@ default example it allows λ < 3·10⁻¹⁰, a time constant of about a thousan
 card is what ``synth gains`` leads with instead:
 
 1. the gains the thesis simulates with for this example (if any), each certified — or not — at
-   τ_M by the sampled-data certificate engine of :func:`synth.netcert.certify_network` (the
+   τ_M by the sampled-data certificate engine of :func:`synth.certify.network.certify_network` (the
    same call as ``synth certify``), with its verified margin, its certified decay rate and its
    largest certified τ_M;
-2. a tuned triple (:func:`synth.netcert.tune`, the same search as ``synth tune``) with its
+2. a tuned triple (:func:`synth.certify.tune.tune`, the same search as ``synth tune``) with its
    certificate, certified again from scratch, and its largest certified τ_M;
 3. the recommended gains — the certified triple with the largest certified decay rate — checked
    by simulation: a short seeded batch of asynchronous runs whose measured decay rate is set
    beside the certified one.
 
-Every certificate on the card comes from :func:`synth.certify.certify`, which reports
+Every certificate on the card comes from :func:`synth.certify.search.certify`, which reports
 "certified" only after the solver's solution has been re-assembled in numpy and found negative
-definite with a margin (:data:`synth.certify.VERIFY_TOLERANCE`); nothing is typed in.
+definite with a margin (:data:`synth.certify.checks.VERIFY_TOLERANCE`); nothing is typed in.
 
 The simulation check and the direction of the packages
 ------------------------------------------------------
@@ -107,7 +107,7 @@ class ValidationRequest:
         The :class:`synth.theorem24.Theorem24Result` (for α of (2.23)).
     cascade_depth : int
         Blocks on the longest chain of the certificate (see
-        :class:`synth.netcert.NetworkCertificate`): the claim allows a transient factor
+        :class:`synth.certify.network.NetworkCertificate`): the claim allows a transient factor
         ``(1 + t)^{cascade_depth - 1}``.
     """
 
@@ -216,7 +216,7 @@ def design_card(network: Network, sampling: Sampling, example: Example | None = 
     example : synth.examples.Example, optional
         Supplies the gains the thesis simulates with.
     method : str
-        Certificate method (:data:`synth.netcert.NETWORK_METHODS`; default auto, as
+        Certificate method (:data:`synth.certify.network.NETWORK_METHODS`; default auto, as
         ``synth certify``).
     budget : int
         Tuning candidates.
@@ -234,7 +234,8 @@ def design_card(network: Network, sampling: Sampling, example: Example | None = 
     -------
     DesignCard
     """
-    from .netcert import certify_network, tune
+    from .certify.network import certify_network
+    from .certify.tune import tune
 
     start = time.perf_counter()
     tau_m, tau_M = sampling.tau_m, sampling.tau_M

@@ -8,7 +8,7 @@ corrected: erratum E-C.2, checked by ``proofs-check`` as ``formation.C-reduction
 (3.5)–(3.7) **is** the consensus loop (2.17)–(2.19) of the same graph and gains, for constant
 and time-varying offsets alike: the formation error ``e_i = x'_i - x_0`` and the observer
 errors ``x̂'_ij - x'_j = x̂_ij - x_j`` obey (2.17)–(2.19) with the same leader input ``u_0`` and
-nothing else.  Hence every certificate of :func:`synth.netcert.certify_network` — stability,
+nothing else.  Hence every certificate of :func:`synth.certify.network.certify_network` — stability,
 decay rate, largest ``τ_M``, the ultimate bound for ``||u_0|| <= δ_0`` — is a certificate of the
 formation error, with the same numbers.  (The feedforward is what makes the offsets' derivatives
 drop out; a law without it would leave ``-B ḟ_{i,v}`` as an input on every follower.)

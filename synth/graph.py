@@ -148,53 +148,9 @@ class Network:
             non-zero diagonal entry (self-loop), or a pinning vector of the wrong length.
         """
         where = f"{source}: " if source else ""
-        rows = adjacency.tolist() if isinstance(adjacency, np.ndarray) else adjacency
-        if not isinstance(rows, (list, tuple)) or len(rows) == 0:
-            raise GraphError(f"{where}'adjacency' must be a non-empty list of rows")
-        N = len(rows)
-        for r, row in enumerate(rows):
-            if not isinstance(row, (list, tuple)):
-                raise GraphError(f"{where}adjacency row {r + 1} is not a list: {row!r}")
-            if len(row) != N:
-                raise GraphError(
-                    f"{where}adjacency is not square: row {r + 1} has {len(row)} entries, "
-                    f"expected {N}"
-                )
-        senders, receivers, weights = [], [], []
-        for i, row in enumerate(rows):
-            for j, value in enumerate(row):
-                cell = f"adjacency[{i + 1}][{j + 1}]"
-                if not _is_real(value):
-                    raise GraphError(f"{where}{cell} is not a number: {value!r}")
-                value = float(value)
-                if not math.isfinite(value):
-                    raise GraphError(f"{where}{cell} is not finite: {value!r}")
-                if value < 0:
-                    raise GraphError(f"{where}{cell} = {value!r} is negative")
-                if value == 0:
-                    continue
-                if i == j:
-                    raise GraphError(f"{where}{cell} = {value!r} is a self-loop")
-                senders.append(j)
-                receivers.append(i)
-                weights.append(value)
-        pins = pinning.tolist() if isinstance(pinning, np.ndarray) else pinning
-        if not isinstance(pins, (list, tuple)):
-            raise GraphError(f"{where}'pinning' must be a list of {N} numbers, got {pinning!r}")
-        if len(pins) != N:
-            raise GraphError(
-                f"{where}'pinning' has {len(pins)} entries but the adjacency has {N} followers"
-            )
-        b = np.zeros(N)
-        for i, value in enumerate(pins):
-            if not _is_real(value):
-                raise GraphError(f"{where}pinning[{i + 1}] is not a number: {value!r}")
-            value = float(value)
-            if not math.isfinite(value):
-                raise GraphError(f"{where}pinning[{i + 1}] is not finite: {value!r}")
-            if value < 0:
-                raise GraphError(f"{where}pinning[{i + 1}] = {value!r} is negative")
-            b[i] = value
+        rows = _adjacency_rows(adjacency, where)
+        senders, receivers, weights = _adjacency_edges(rows, where)
+        b = _matrix_pinning(pinning, len(rows), where)
         net = cls(senders, receivers, weights, b, name=name, source=source)
         net._check_pinned(where)
         return net
@@ -225,30 +181,12 @@ class Network:
             pass
         if not nodes:
             raise GraphError("the graph has no follower")
-        index = {n: k for k, n in enumerate(nodes)}
-        senders, receivers, weights = [], [], []
-        b = np.zeros(len(nodes))
-        for u, v, data in G.edges(data=True):
-            w = data.get(weight, 1.0)
-            if not _is_real(w) or not math.isfinite(float(w)) or float(w) <= 0:
-                raise GraphError(f"edge {u!r} -> {v!r} has an invalid weight {w!r} (need > 0)")
-            if u == v:
-                raise GraphError(f"edge {u!r} -> {v!r} is a self-loop")
-            if v == leader:
-                raise GraphError(
-                    f"edge {u!r} -> {v!r} points into the leader, which receives nothing"
-                )
-            if u == leader:
-                b[index[v]] = float(w)
-            else:
-                senders.append(index[u])
-                receivers.append(index[v])
-                weights.append(float(w))
+        senders, receivers, weights, b = _networkx_edges(G, leader, nodes, weight)
         net = cls(senders, receivers, weights, b, name=name or G.graph.get("name") or "graph")
         net._check_pinned("")
         return net
 
-    def _check_pinned(self, where):
+    def _check_pinned(self, where: str) -> None:
         if not np.any(self._pinning > 0):
             raise GraphError(f"{where}no follower is pinned to the leader ('leader' is empty)")
 
@@ -349,7 +287,7 @@ class Network:
     # ------------------------------------------------------------------ checks
     def unreachable_followers(self) -> list[int]:
         """Followers (1-based) that no directed path from the leader reaches."""
-        out = [[] for _ in range(self.N)]
+        out: list[list[int]] = [[] for _ in range(self.N)]
         for j, i in zip(self._senders, self._receivers):
             out[j].append(i)
         seen = np.zeros(self.N, dtype=bool)
@@ -430,8 +368,8 @@ class Network:
         G.add_nodes_from(range(self.N + 1))
         for j, i, w in self.edges:
             G.add_edge(j, i, weight=w)
-        for i in np.flatnonzero(self._pinning > 0):
-            G.add_edge(0, int(i) + 1, weight=float(self._pinning[i]))
+        for k in np.flatnonzero(self._pinning > 0):
+            G.add_edge(0, int(k) + 1, weight=float(self._pinning[k]))
         return G
 
     def summary(self) -> dict[str, Any]:
@@ -464,6 +402,25 @@ def parse_graph_dict(data: dict[str, Any], source: str = "graph",
     name : str, optional
         Name to use when ``data`` has none.
     """
+    form = _graph_form(data, source)
+    label = data.get("name", name)
+    if label is not None and not isinstance(label, str):
+        raise GraphError(f"{source}: 'name' must be a string, got {label!r}")
+    if form == "matrix":
+        for key in ("adjacency", "pinning"):
+            if key not in data:
+                raise GraphError(f"{source}: missing key '{key}' of the matrix form")
+        return Network.from_matrices(data["adjacency"], data["pinning"], name=label, source=source)
+    for key in ("followers", "edges", "leader"):
+        if key not in data:
+            raise GraphError(f"{source}: missing key '{key}' of the edge-list form")
+    return Network.from_edges(data["followers"], data["edges"], data["leader"],
+                              data.get("weights"), name=label, source=source)
+
+
+def _graph_form(data: Any, source: str) -> str:
+    """``"matrix"`` or ``"edge-list"``: the form of a graph's mapping, whose keys must be
+    strings of that form."""
     if not isinstance(data, dict):
         raise GraphError(f"{source}: a graph must be a mapping (object), got {type(data).__name__}")
     keys = set(data)
@@ -481,19 +438,7 @@ def parse_graph_dict(data: dict[str, Any], source: str = "graph",
             f"{', '.join(repr(k) for k in unknown)} for the {form} form "
             f"(allowed: {', '.join(sorted(allowed))})"
         )
-    label = data.get("name", name)
-    if label is not None and not isinstance(label, str):
-        raise GraphError(f"{source}: 'name' must be a string, got {label!r}")
-    if form == "matrix":
-        for key in ("adjacency", "pinning"):
-            if key not in data:
-                raise GraphError(f"{source}: missing key '{key}' of the matrix form")
-        return Network.from_matrices(data["adjacency"], data["pinning"], name=label, source=source)
-    for key in ("followers", "edges", "leader"):
-        if key not in data:
-            raise GraphError(f"{source}: missing key '{key}' of the edge-list form")
-    return Network.from_edges(data["followers"], data["edges"], data["leader"],
-                              data.get("weights"), name=label, source=source)
+    return form
 
 
 def load_graph_file(path: str | Path) -> Network:
@@ -646,4 +591,98 @@ def _pinning_of(leader, N, where):
         if b[agent - 1]:
             raise GraphError(f"{where}leader entry #{k + 1} repeats follower {agent}")
         b[agent - 1] = 1.0
+    return b
+
+
+def _networkx_edges(G: Any, leader: Any, nodes: Sequence[Any], weight: str | None
+                    ) -> tuple[list[int], list[int], list[float], NDArray[np.float64]]:
+    """``(senders, receivers, weights, b)`` of a directed networkx graph: the follower edges
+    (0-based, ``nodes`` in order) and the pinning vector, refusing an invalid weight, a
+    self-loop or an edge into the leader."""
+    index = {n: k for k, n in enumerate(nodes)}
+    senders: list[int] = []
+    receivers: list[int] = []
+    weights: list[float] = []
+    b = np.zeros(len(nodes))
+    for u, v, data in G.edges(data=True):
+        w = data.get(weight, 1.0)
+        if not _is_real(w) or not math.isfinite(float(w)) or float(w) <= 0:
+            raise GraphError(f"edge {u!r} -> {v!r} has an invalid weight {w!r} (need > 0)")
+        if u == v:
+            raise GraphError(f"edge {u!r} -> {v!r} is a self-loop")
+        if v == leader:
+            raise GraphError(
+                f"edge {u!r} -> {v!r} points into the leader, which receives nothing"
+            )
+        if u == leader:
+            b[index[v]] = float(w)
+        else:
+            senders.append(index[u])
+            receivers.append(index[v])
+            weights.append(float(w))
+    return senders, receivers, weights, b
+
+
+def _adjacency_rows(adjacency: ArrayLike, where: str) -> list[Any]:
+    """The rows of a square adjacency (a non-empty list of lists)."""
+    rows = adjacency.tolist() if isinstance(adjacency, np.ndarray) else adjacency
+    if not isinstance(rows, (list, tuple)) or len(rows) == 0:
+        raise GraphError(f"{where}'adjacency' must be a non-empty list of rows")
+    N = len(rows)
+    for r, row in enumerate(rows):
+        if not isinstance(row, (list, tuple)):
+            raise GraphError(f"{where}adjacency row {r + 1} is not a list: {row!r}")
+        if len(row) != N:
+            raise GraphError(
+                f"{where}adjacency is not square: row {r + 1} has {len(row)} entries, "
+                f"expected {N}"
+            )
+    return list(rows)
+
+
+def _nonnegative_entry(value: Any, label: str, where: str) -> float:
+    """A finite number >= 0 (an adjacency or pinning entry, named ``label`` in errors)."""
+    if not _is_real(value):
+        raise GraphError(f"{where}{label} is not a number: {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise GraphError(f"{where}{label} is not finite: {value!r}")
+    if value < 0:
+        raise GraphError(f"{where}{label} = {value!r} is negative")
+    return value
+
+
+def _adjacency_edges(rows: Sequence[Sequence[Any]], where: str
+                     ) -> tuple[list[int], list[int], list[float]]:
+    """0-based ``(senders, receivers, weights)`` of the non-zero entries ``a_ij`` (refusing a
+    diagonal entry: a self-loop)."""
+    senders: list[int] = []
+    receivers: list[int] = []
+    weights: list[float] = []
+    for i, row in enumerate(rows):
+        for j, entry in enumerate(row):
+            cell = f"adjacency[{i + 1}][{j + 1}]"
+            value = _nonnegative_entry(entry, cell, where)
+            if value == 0:
+                continue
+            if i == j:
+                raise GraphError(f"{where}{cell} = {value!r} is a self-loop")
+            senders.append(j)
+            receivers.append(i)
+            weights.append(value)
+    return senders, receivers, weights
+
+
+def _matrix_pinning(pinning: ArrayLike, N: int, where: str) -> NDArray[np.float64]:
+    """The pinning vector ``b`` of the matrix form: ``N`` finite numbers >= 0."""
+    pins = pinning.tolist() if isinstance(pinning, np.ndarray) else pinning
+    if not isinstance(pins, (list, tuple)):
+        raise GraphError(f"{where}'pinning' must be a list of {N} numbers, got {pinning!r}")
+    if len(pins) != N:
+        raise GraphError(
+            f"{where}'pinning' has {len(pins)} entries but the adjacency has {N} followers"
+        )
+    b = np.zeros(N)
+    for i, value in enumerate(pins):
+        b[i] = _nonnegative_entry(value, f"pinning[{i + 1}]", where)
     return b

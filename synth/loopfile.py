@@ -10,7 +10,7 @@ File form (JSON or YAML)::
     clocks: {1: 1, 2: 2}   # optional: input channel (1..m) -> its sampling clock
 
 Without ``clocks`` (or with every channel on one clock) the loop is sampled synchronously and is
-written as :func:`synth.sampled.zoh_loop` (``z = x(t_k) - x``: the form of the published
+written as :func:`synth.certify.loop.zoh_loop` (``z = x(t_k) - x``: the form of the published
 benchmark figures).  With several clocks each input channel ``c`` holds its own sample,
 ``u_c = K_c x(t_k^{clock(c)})``: ``z_c = u_c - K_c x``, ``ẋ = (A + BK) x + B z``,
 ``ż = -K (A + BK) x - K B z``, and clock ``l`` resets the ``z_c`` of its channels.
@@ -18,8 +18,9 @@ benchmark figures).  With several clocks each input channel ``c`` holds its own 
 Which method applies (:func:`applicability`): the Lyapunov–Krasovskii methods (jensen,
 wirtinger, looped) certify every interval in ``(0, τ_M]`` whatever ``τ_m``, so they cannot apply
 when ``A + BK`` is not Hurwitz (arbitrarily fast sampling then behaves like the unstable
-continuous loop); looped needs at most :data:`synth.certify.VERTEX_LIMIT` clocks.  The clock
-method and the lifted certificate (:mod:`synth.lifted`) certify intervals in ``[τ_m, τ_M]`` —
+continuous loop); looped needs at most :data:`synth.certify.lkf.VERTEX_LIMIT` clocks.  The clock
+method and the lifted certificate (:mod:`synth.certify.lifted`) certify intervals in
+``[τ_m, τ_M]`` —
 the interval certificate an unstable continuous loop needs, with ``τ_m > 0`` — for a single
 clock.
 """
@@ -33,9 +34,9 @@ from typing import Any
 import numpy as np
 
 from .certify import METHODS, VERTEX_LIMIT
+from .certify.loop import SampledDataSystem, zoh_loop
 from .exceptions import InputError
 from .graph import read_data_file
-from .sampled import SampledDataSystem, zoh_loop
 
 __all__ = ["Loop", "read_loop_file", "parse_loop", "applicability", "LOOP_METHODS"]
 
@@ -165,7 +166,7 @@ def closed_loop_hurwitz(loop):
 
 
 #: The methods ``--loop`` runs: those of :mod:`synth.certify` and the lifted certificate
-#: (:mod:`synth.lifted`).
+#: (:mod:`synth.certify.lifted`).
 LOOP_METHODS = (*METHODS, "lifted")
 #: The methods that certify intervals in ``[τ_m, τ_M]`` of a single clock.
 INTERVAL_METHODS = ("clock", "lifted")

@@ -310,6 +310,7 @@ def plot_stability_map(points: Sequence[Mapping[str, Any]], path: str | Path, *,
             ax.set_xlabel(LABELS[x])
         for ax in grid[:, 0]:
             ax.set_ylabel(LABELS[y])
+        assert mesh is not None   # the map has at least one panel
         fig.colorbar(mesh, ax=grid, label="certified decay rate (1/s)", shrink=0.9)
         notes = [_value(a, v) for a, v in (fixed or {}).items()]
         if tau_m is not None:

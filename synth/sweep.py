@@ -1,6 +1,6 @@
 r"""Grids of certificates over (θ, λ, c̄, τ_M): the library of ``synth sweep``.
 
-A *sweep* evaluates the certificate engine (:func:`synth.netcert.certify_network`) at every
+A *sweep* evaluates the certificate engine (:func:`synth.certify.network.certify_network`) at every
 point of a grid over any of the gains θ, λ, c̄ and the largest sampling interval τ_M, for one
 graph, beside the reference that bounds every certificate from above: the synchronous
 periodic limit of the point's gains (:func:`network_periodic_limit`).  On request it also
@@ -9,7 +9,7 @@ computes the largest certified τ_M of the gains, the attack bound of ``synth ce
 simulations per point (a validator of :func:`synth.design.find_validator`).  The table goes
 to disk and to a stability map (:mod:`synth.stability_map`).
 
-Conventions are those of :mod:`synth.sampled`: ``a[i, j] = 1`` when follower i receives
+Conventions are those of :mod:`synth.certify.loop`: ``a[i, j] = 1`` when follower i receives
 follower j's position, the leader is agent 0, the loop is (2.17)–(2.19) with
 ``L_θ = [2θ, θ²]^T`` (so θ is in 1/s), ``K = [λ², 2λ]`` (λ in 1/s) and the coupling gain c̄
 (no unit); every link samples with intervals in ``(τ_m, τ_M]`` (2.12).
@@ -73,15 +73,26 @@ Examples
 True
 """
 
+from __future__ import annotations
+
 import itertools
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from os import PathLike
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .campaign import Campaign, Column, Engine, prepare_folder, run_campaign
+from .campaign import Campaign, Column, Engine, Row, prepare_folder, run_campaign
 from .exceptions import InputError
+
+if TYPE_CHECKING:
+    from .certify.split import BlockData
+    from .graph import Network
+    from .progress import Progress
 
 __all__ = ["AXES", "AXIS_OPTIONS", "AxisSpec", "parse_axis", "Target",
            "resolve_target", "SweepSpec", "sweep_spec", "map_axes", "SweepResult", "run_sweep",
@@ -117,7 +128,7 @@ _FINE = 32
 #:
 #: ``gains`` the triple's index (θ slowest); ``theta``, ``lambda``, ``cbar`` the gains;
 #: ``abscissa`` the largest real part of an eigenvalue of the loop under continuous
-#: measurement (:func:`synth.splitloop.continuous_abscissa`, 1/s; negative exactly when
+#: measurement (:func:`synth.certify.split.continuous_abscissa`, 1/s; negative exactly when
 #: continuous-time consensus holds); ``periodic_limit`` :func:`network_periodic_limit` (s; empty:
 #: stable at every period up to 1000 s); ``tau_M_max`` the largest certified τ_M (s,
 #: bisection to 0.5 %, 0 when nothing is certified; only with ``max_tau`` or ``attack``);
@@ -177,15 +188,16 @@ class AxisSpec:
     """
 
     name: str
-    values: tuple
+    values: tuple[float, ...]
     text: str
     spacing: str
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
+        """The axis in the summary (``sweep.json``)."""
         return {"values": list(self.values), "spec": self.text, "spacing": self.spacing}
 
 
-def _number(text, option, spec):
+def _number(text: str, option: str, spec: str) -> float:
     try:
         value = float(text)
     except ValueError:
@@ -195,7 +207,7 @@ def _number(text, option, spec):
     return value
 
 
-def parse_axis(text, option):
+def parse_axis(text: str, option: str) -> AxisSpec:
     """Parse one axis of the grid: ``1,2,3``, ``LO:HI:N`` or ``LO:HI:Nlog``.
 
     Parameters
@@ -221,30 +233,46 @@ def parse_axis(text, option):
         raise InputError(f"{option} {text!r}: empty grid (give a value, a list 1,2,3 or a "
                          "range LO:HI:N)")
     if ":" in spec:
-        parts = spec.split(":")
-        if len(parts) != 3:
-            raise InputError(f"{option} {spec!r}: a range is LO:HI:N (or LO:HI:Nlog)")
-        lo, hi = _number(parts[0], option, spec), _number(parts[1], option, spec)
-        count = parts[2].strip()
-        log = count.lower().endswith("log")
-        count = count[:-3] if log else count
-        try:
-            n = int(count)
-        except ValueError:
-            raise InputError(f"{option} {spec!r}: the number of points {parts[2].strip()!r} is "
-                             "not an integer") from None
-        if n < 2:
-            raise InputError(f"{option} {spec!r}: a range needs at least 2 points, got {n} "
-                             "(give a single value instead)")
-        if not lo < hi:
-            raise InputError(f"{option} {spec!r}: LO must be below HI ({lo:g} >= {hi:g})")
-        if lo <= 0:
-            raise InputError(f"{option} {spec!r}: values must be > 0, got LO = {lo:g}")
-        if n > MAX_POINTS:
-            raise InputError(f"{option} {spec!r}: {n} points exceed the limit of {MAX_POINTS}")
-        grid = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
-        grid[0], grid[-1] = lo, hi  # the ends exactly as given (geomspace rounds them)
-        return AxisSpec(name, tuple(float(v) for v in grid), spec, "log" if log else "linear")
+        return _parse_range(name, spec, option)
+    return _parse_list(name, spec, option)
+
+
+def _parse_range(name: str, spec: str, option: str) -> AxisSpec:
+    """The axis ``LO:HI:N`` or ``LO:HI:Nlog`` (see :func:`parse_axis`)."""
+    parts = spec.split(":")
+    if len(parts) != 3:
+        raise InputError(f"{option} {spec!r}: a range is LO:HI:N (or LO:HI:Nlog)")
+    lo, hi = _number(parts[0], option, spec), _number(parts[1], option, spec)
+    n, log = _range_count(parts[2], option, spec)
+    if not lo < hi:
+        raise InputError(f"{option} {spec!r}: LO must be below HI ({lo:g} >= {hi:g})")
+    if lo <= 0:
+        raise InputError(f"{option} {spec!r}: values must be > 0, got LO = {lo:g}")
+    if n > MAX_POINTS:
+        raise InputError(f"{option} {spec!r}: {n} points exceed the limit of {MAX_POINTS}")
+    grid = np.geomspace(lo, hi, n) if log else np.linspace(lo, hi, n)
+    grid[0], grid[-1] = lo, hi  # the ends exactly as given (geomspace rounds them)
+    return AxisSpec(name, tuple(float(v) for v in grid), spec, "log" if log else "linear")
+
+
+def _range_count(text: str, option: str, spec: str) -> tuple[int, bool]:
+    """``(N, log)`` of a range's third part ``N`` or ``Nlog`` (at least 2 points)."""
+    count = text.strip()
+    log = count.lower().endswith("log")
+    count = count[:-3] if log else count
+    try:
+        n = int(count)
+    except ValueError:
+        raise InputError(f"{option} {spec!r}: the number of points {text.strip()!r} is "
+                         "not an integer") from None
+    if n < 2:
+        raise InputError(f"{option} {spec!r}: a range needs at least 2 points, got {n} "
+                         "(give a single value instead)")
+    return n, log
+
+
+def _parse_list(name: str, spec: str, option: str) -> AxisSpec:
+    """The axis of a list ``1,2,3`` or a single value (see :func:`parse_axis`)."""
     items = spec.split(",")
     if any(not item.strip() for item in items):
         raise InputError(f"{option} {spec!r}: an empty item in the list")
@@ -273,13 +301,13 @@ class Target:
         The target's τ_m (None: 0 unless ``--tau-m`` is given).
     """
 
-    network: object
+    network: Network
     description: str
-    defaults: dict = field(default_factory=dict)
+    defaults: dict[str, float] = field(default_factory=dict)
     tau_m: float | None = None
 
 
-def resolve_target(spec=None):
+def resolve_target(spec: str | PathLike[str] | None = None) -> Target:
     """The graph of ``spec`` and its defaults.
 
     Parameters
@@ -328,7 +356,7 @@ def resolve_target(spec=None):
     return _scenario_target(path, scenario)
 
 
-def _scenario_target(path, data):
+def _scenario_target(path: Path, data: Mapping[str, Any]) -> Target:
     """The graph, gains and sampling bounds of a scenario file (``sim-validate``'s schema for
     those three sections; the rest of the scenario does not enter a certificate)."""
     from .examples import resolve_graphs
@@ -359,7 +387,7 @@ def _scenario_target(path, data):
                   None if tau_m is None else _scenario_number(path, tau_m, "tau_m"))
 
 
-def _scenario_number(path, value, key):
+def _scenario_number(path: Path, value: Any, key: str) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or \
             not math.isfinite(value) or value < 0:
         raise InputError(f"{path}: {key} must be a finite number >= 0, got {value!r}")
@@ -378,7 +406,7 @@ class SweepSpec:
         Axis name -> :class:`AxisSpec`, for every name of :data:`AXES`.
     tau_m : float
     method : str
-        A method of :data:`synth.netcert.NETWORK_METHODS`.
+        A method of :data:`synth.certify.network.NETWORK_METHODS`.
     screen : bool
         Solve no LMI where τ_M reaches the periodic limit (see the module docstring).
     max_tau : bool
@@ -395,7 +423,7 @@ class SweepSpec:
     """
 
     target: Target
-    axes: dict
+    axes: dict[str, AxisSpec]
     tau_m: float
     method: str = "auto"
     screen: bool = True
@@ -408,29 +436,31 @@ class SweepSpec:
     y: str = "tau_M"
 
     @property
-    def network(self):
+    def network(self) -> Network:
+        """The target's graph."""
         return self.target.network
 
-    def triples(self):
+    def triples(self) -> list[tuple[float, ...]]:
         """The distinct (θ, λ, c̄), θ slowest: the tasks of the triple campaign."""
         return list(itertools.product(*(self.axes[a].values for a in AXES[:3])))
 
-    def points(self):
+    def points(self) -> list[tuple[Any, ...]]:
         """``(point, triple index, θ, λ, c̄, τ_M)`` in grid order."""
         taus = self.axes["tau_M"].values
         return [(k * len(taus) + t, k, *g, tau) for k, g in enumerate(self.triples())
                 for t, tau in enumerate(taus)]
 
     @property
-    def n_points(self):
+    def n_points(self) -> int:
+        """Points of the grid."""
         return math.prod(len(self.axes[a].values) for a in AXES)
 
     @property
-    def n_tasks(self):
+    def n_tasks(self) -> int:
         """Tasks of both campaigns (the length of a progress bar)."""
         return len(self.triples()) + self.n_points
 
-    def parameters(self):
+    def parameters(self) -> dict[str, Any]:
         """The JSON parameters every row depends on (a resume folder must hold the same)."""
         net = self.network
         return {"graph": net.name, "edges": [list(e) for e in net.edges],
@@ -441,7 +471,8 @@ class SweepSpec:
                 "validator": self.validator}
 
 
-def map_axes(axes, x=None, y=None):
+def map_axes(axes: Mapping[str, AxisSpec], x: str | None = None,
+             y: str | None = None) -> tuple[str, str]:
     """The two axes of the stability map: those given, else the first two of :data:`AXES`
     with more than one value (completed in :data:`AXES` order).
 
@@ -462,8 +493,10 @@ def map_axes(axes, x=None, y=None):
     return x, y
 
 
-def sweep_spec(target, grids, tau_m=None, method="auto", screen=True, max_tau=False,
-               attack=False, runs=0, seed=0, x=None, y=None):
+def sweep_spec(target: Target, grids: Mapping[str, str | None], tau_m: float | None = None,
+               method: str = "auto", screen: bool = True, max_tau: bool = False,
+               attack: bool = False, runs: int = 0, seed: int = 0, x: str | None = None,
+               y: str | None = None) -> SweepSpec:
     """Validate a sweep's inputs once, before any work (every error is one line, exit 2).
 
     Parameters
@@ -487,13 +520,35 @@ def sweep_spec(target, grids, tau_m=None, method="auto", screen=True, max_tau=Fa
         A bad grid, a missing axis without a default, τ_M values not above τ_m, an unknown
         method, a loop too large for the method or the attack, no validator installed.
     """
-    from .netcert import NETWORK_METHODS, check_size
-    from .validation import TAU_M_RANGE, nonnegative_number
+    from .certify.network import NETWORK_METHODS, check_size
+    from .validation import nonnegative_number
 
+    axes = _grid_axes(target, grids)
+    if tau_m is None:
+        tau_m = target.tau_m if target.tau_m is not None else 0.0
+    tau_m = nonnegative_number(tau_m, "tau_m")
+    _check_tau_M(axes["tau_M"], tau_m)
+    if method not in NETWORK_METHODS:
+        raise InputError(f"unknown method {method!r} for a network (valid: "
+                         f"{', '.join(NETWORK_METHODS)})")
+    check_size(target.network, method)
+    if attack:
+        _check_attack_size(target.network)
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 0:
+        raise InputError(f"--validate must be a number of runs >= 1, got {runs!r}")
+    validator = _validator_name() if runs else None
+    x, y = map_axes(axes, x, y)
+    return SweepSpec(target, axes, tau_m, method, bool(screen), bool(max_tau or attack),
+                     bool(attack), int(runs), int(seed) if runs else 0, validator, x, y)
+
+
+def _grid_axes(target: Target, grids: Mapping[str, str | None]) -> dict[str, AxisSpec]:
+    """Every axis of :data:`AXES`: parsed from ``grids``, else the target's default; at most
+    :data:`MAX_POINTS` points in all."""
     unknown = sorted(set(grids) - set(AXES))
     if unknown:
         raise InputError(f"unknown sweep axes {unknown} (valid: {', '.join(AXES)})")
-    axes = {}
+    axes: dict[str, AxisSpec] = {}
     for axis in AXES:
         text = grids.get(axis)
         if text is not None:
@@ -512,52 +567,52 @@ def sweep_spec(target, grids, tau_m=None, method="auto", screen=True, max_tau=Fa
     n = math.prod(len(a.values) for a in axes.values())
     if n > MAX_POINTS:
         raise InputError(f"the grid has {n} points, above the limit of {MAX_POINTS}")
-    if tau_m is None:
-        tau_m = target.tau_m if target.tau_m is not None else 0.0
-    tau_m = nonnegative_number(tau_m, "tau_m")
+    return axes
+
+
+def _check_tau_M(axis: AxisSpec, tau_m: float) -> None:
+    """Every τ_M of the grid in the supported range and above ``τ_m``."""
+    from .validation import TAU_M_RANGE
+
     low, high = TAU_M_RANGE
-    for tau in axes["tau_M"].values:
+    for tau in axis.values:
         if not low <= tau <= high:
-            raise InputError(f"--tau-M {axes['tau_M'].text}: {tau:g} s is outside the supported "
+            raise InputError(f"--tau-M {axis.text}: {tau:g} s is outside the supported "
                              f"range [{low:g}, {high:g}] s")
         if not tau > tau_m:
-            raise InputError(f"--tau-M {axes['tau_M'].text}: {tau:g} s is not above tau_m = "
+            raise InputError(f"--tau-M {axis.text}: {tau:g} s is not above tau_m = "
                              f"{tau_m:g} s (give --tau-m)")
-    if method not in NETWORK_METHODS:
-        raise InputError(f"unknown method {method!r} for a network (valid: "
-                         f"{', '.join(NETWORK_METHODS)})")
-    check_size(target.network, method)
-    if attack:
-        from .attack import ATTACK_STATE_LIMIT
-        from .netcert import loop_size
 
-        states = sum(loop_size(target.network))
-        if states > ATTACK_STATE_LIMIT:
-            raise InputError(f"--attack: the loop of {target.network.label} has {states} "
-                             f"states, above the {ATTACK_STATE_LIMIT} the schedule search "
-                             "accepts")
-    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 0:
-        raise InputError(f"--validate must be a number of runs >= 1, got {runs!r}")
-    validator = None
-    if runs:
-        from .design import VALIDATOR_GROUP, find_validator
 
-        found = find_validator()
-        if found is None:
-            raise InputError(f"--validate: no simulation validator is installed (entry-point "
-                             f"group '{VALIDATOR_GROUP}')")
-        validator = f"{found.__module__}.{found.__qualname__}"
-    x, y = map_axes(axes, x, y)
-    return SweepSpec(target, axes, tau_m, method, bool(screen), bool(max_tau or attack),
-                     bool(attack), int(runs), int(seed) if runs else 0, validator, x, y)
+def _check_attack_size(network: Network) -> None:
+    """Refuse ``--attack`` on a loop above :data:`synth.attack.ATTACK_STATE_LIMIT` states."""
+    from .attack import ATTACK_STATE_LIMIT
+    from .certify.network import loop_size
+
+    states = sum(loop_size(network))
+    if states > ATTACK_STATE_LIMIT:
+        raise InputError(f"--attack: the loop of {network.label} has {states} "
+                         f"states, above the {ATTACK_STATE_LIMIT} the schedule search "
+                         "accepts")
+
+
+def _validator_name() -> str:
+    """The qualified name of the installed simulation validator (``--validate``)."""
+    from .design import VALIDATOR_GROUP, find_validator
+
+    found = find_validator()
+    if found is None:
+        raise InputError(f"--validate: no simulation validator is installed (entry-point "
+                         f"group '{VALIDATOR_GROUP}')")
+    return f"{found.__module__}.{found.__qualname__}"
 
 
 # --------------------------------------------------------------------------- the periodic limit
-def _distinct_blocks(network):
-    """The distinct strongly connected blocks of ``network`` (:func:`synth.splitloop.
+def _distinct_blocks(network: Network) -> list[BlockData]:
+    """The distinct strongly connected blocks of ``network`` (:func:`synth.certify.split.
     block_data`), in dependency order: the synchronous loop is a cascade of them."""
-    from .sampled import scc_order
-    from .splitloop import block_data
+    from .certify.loop import scc_order
+    from .certify.split import block_data
 
     seen, blocks = set(), []
     for nodes in scc_order(network):
@@ -568,13 +623,15 @@ def _distinct_blocks(network):
     return blocks
 
 
-def network_periodic_limit(network, theta, lam, cbar, rel_tol=PERIODIC_RTOL, blocks=None):
+def network_periodic_limit(network: Network, theta: float, lam: float, cbar: float,
+                           rel_tol: float = PERIODIC_RTOL,
+                           blocks: Sequence[BlockData] | None = None) -> float:
     """The synchronous periodic limit of the whole network: the first period ``h*`` at which
     synchronous periodic sampling of every link is unstable, to a relative ``rel_tol``.
 
     The synchronous loop is a cascade of the follower graph's strongly connected blocks, so
     its monodromy is block-triangular and ``h*`` is the smallest over the blocks of
-    :func:`synth.splitloop.first_unstable_period` (the exact modal reduction, one 5-state mode
+    :func:`synth.certify.split.first_unstable_period` (the exact modal reduction, one 5-state mode
     per eigenvalue of the block's H and one link observer).  A grid of 200 periods up to 2 s
     finds the first unstable period (the horizon grows tenfold while none is, up to 1000 s;
     it shrinks while the first grid point already is); passes of 50 periods between the last
@@ -593,20 +650,20 @@ def network_periodic_limit(network, theta, lam, cbar, rel_tol=PERIODIC_RTOL, blo
 
     Notes
     -----
-    Like :func:`synth.splitloop.periodic_limit`, which it refines, it checks grids: a window of
+    Like :func:`synth.certify.split.periodic_limit`, which it refines, it checks grids: a window of
     instability narrower than the first grid's step below ``h*`` would be missed.  It is a
     reference for the certificates (no sampling with intervals up to ``τ_M >= h*`` can be
     certified, since periodic sampling at ``h*`` is admissible), not a certificate.
 
-    No other function computes this for a whole network: :func:`synth.netcert.screen` checks a
-    few multiples of τ_M only, and :func:`synth.splitloop.periodic_limit` one block at a fixed
+    No other function computes this for a whole network: :func:`synth.certify.tune.screen` checks a
+    few multiples of τ_M only, and :func:`synth.certify.split.periodic_limit` one block at a fixed
     grid resolution.
     """
-    from .splitloop import first_unstable_period
+    from .certify.split import first_unstable_period
 
     blocks = _distinct_blocks(network) if blocks is None else blocks
 
-    def first(periods):
+    def first(periods: NDArray[np.float64]) -> float:
         found = math.inf
         for b in blocks:  # each block only below the first unstable period found so far
             below = periods[periods < found]
@@ -637,14 +694,14 @@ def network_periodic_limit(network, theta, lam, cbar, rel_tol=PERIODIC_RTOL, blo
     return float(h1)
 
 
-def _abscissa(blocks, theta, lam, cbar):
-    from .splitloop import continuous_abscissa
+def _abscissa(blocks: Sequence[BlockData], theta: float, lam: float, cbar: float) -> float:
+    from .certify.split import continuous_abscissa
 
     return max(continuous_abscissa(b, theta, lam, cbar) for b in blocks)
 
 
 # --------------------------------------------------------------------------------- the tasks
-def evaluate_gains(context, params):
+def evaluate_gains(context: Mapping[str, Any], params: Mapping[str, Any]) -> Row:
     """One triple (θ, λ, c̄): a row of :data:`GAIN_COLUMNS` (the task of the first campaign).
 
     ``context``: ``network``, ``tau_m``, ``method``, ``max_tau``, ``attack``, ``start`` (the τ_M
@@ -657,7 +714,7 @@ def evaluate_gains(context, params):
            "abscissa": _abscissa(blocks, theta, lam, cbar),
            "periodic_limit": network_periodic_limit(network, theta, lam, cbar, blocks=blocks)}
     if context["max_tau"]:
-        from .netcert import certify_network
+        from .certify.network import certify_network
 
         cert = certify_network(network, theta, lam, cbar, context["start"], context["tau_m"],
                                context["method"], max_tau=True)
@@ -673,18 +730,18 @@ def evaluate_gains(context, params):
     return row
 
 
-def _ratio(a, b):
+def _ratio(a: float | None, b: float | None) -> float | None:
     return a / b if a is not None and b else None
 
 
-def evaluate_point(context, params):
+def evaluate_point(context: Mapping[str, Any], params: Mapping[str, Any]) -> Row:
     """One point (θ, λ, c̄, τ_M): a row of :data:`POINT_COLUMNS` (the task of the second
     campaign).
 
     ``context``: ``network``, ``tau_m``, ``method``, ``screen``, ``runs``, ``seed`` and
     ``gains`` (the rows of the triple campaign, by index).
     """
-    from .netcert import certify_network
+    from .certify.network import certify_network
 
     network, tau_m = context["network"], context["tau_m"]
     g = context["gains"][params["gains"]]
@@ -712,12 +769,13 @@ def evaluate_point(context, params):
     return row
 
 
-def _validation(context, row, depth):
+def _validation(context: Mapping[str, Any], row: Mapping[str, Any], depth: int) -> Row:
     """The validator's batch at a point: ``runs``, ``failed_runs``, ``measured_rate``,
     ``validation_passed`` (see :data:`POINT_COLUMNS`)."""
     from .design import ValidationRequest, find_validator
 
     validator = find_validator()
+    assert validator is not None   # sweep_spec refuses runs without one
     certified = row["certified"] and row.get("decay_rate")
     rate = row["decay_rate"] if certified else _UNCERTIFIED_RATE
     report = validator(ValidationRequest(
@@ -755,27 +813,28 @@ class SweepResult:
     """
 
     spec: SweepSpec
-    gains: dict
-    points: dict
-    boundary: list = field(default_factory=list)
-    files: list = field(default_factory=list)
+    gains: dict[int, Row]
+    points: dict[int, Row]
+    boundary: list[dict[str, Any]] = field(default_factory=list)
+    files: list[str] = field(default_factory=list)
 
     @property
-    def certified(self):
+    def certified(self) -> int:
+        """The number of certified points."""
         return sum(bool(r["certified"]) for r in self.points.values())
 
     @property
-    def contradicted(self):
+    def contradicted(self) -> list[int]:
         """Certified points whose simulated runs contradict the certificate's claim (a run
         diverged, or decayed slower than allowed: ``validation_passed`` false)."""
         return [r["point"] for r in self.points.values() if r["validation_passed"] is False]
 
-    def exit_status(self):
+    def exit_status(self) -> int:
         """0 when some point is certified and no simulation contradicts a certificate, else 3.
         """
         return 0 if self.certified and not self.contradicted else 3
 
-    def as_dict(self, points=False):
+    def as_dict(self, points: bool = False) -> dict[str, Any]:
         """The summary (``sweep.json``); with ``points``, every row too (``--json``)."""
         s = self.spec
         rows = list(self.points.values())
@@ -807,13 +866,14 @@ class SweepResult:
         return d
 
 
-def _campaigns(spec):
+def _campaigns(spec: SweepSpec) -> tuple[Campaign, Campaign]:
     parameters = spec.parameters()
     return (Campaign("synth sweep (gains)", "gains", GAIN_COLUMNS, parameters),
             Campaign("synth sweep", "point", POINT_COLUMNS, parameters, passed="certified"))
 
 
-def _prepare_folder(directory, campaign, n_points, resume):
+def _prepare_folder(directory: str | PathLike[str], campaign: Campaign, n_points: int,
+                    resume: bool) -> bool:
     """Check (``resume``) or create the sweep's folder before either campaign writes.
 
     The point campaign's manifest is the sweep's identity: a fresh folder gets it first (so
@@ -825,7 +885,9 @@ def _prepare_folder(directory, campaign, n_points, resume):
     return bool(resume) and (Path(directory) / GAINS_FOLDER / "manifest.json").is_file()
 
 
-def run_sweep(spec, jobs=1, scheduler=None, directory=None, resume=False, progress=None):
+def run_sweep(spec: SweepSpec, jobs: int = 1, scheduler: str | None = None,
+              directory: str | PathLike[str] | None = None, resume: bool = False,
+              progress: Progress | None = None) -> SweepResult:
     """Run a sweep: the triple campaign, then the point campaign, then the map.
 
     Parameters
@@ -894,7 +956,7 @@ def run_sweep(spec, jobs=1, scheduler=None, directory=None, resume=False, progre
     return result
 
 
-def _boundary(spec, gains):
+def _boundary(spec: SweepSpec, gains: Mapping[int, Row]) -> list[dict[str, Any]]:
     """The periodic-limit curves of the map when τ_M is one of its axes: per panel (a value of
     each other swept gain), ``{"fixed": {axis: value}, "axis": the map's gain axis, "values":
     [...], "periodic_limit": [...]}``: on a single panel at :data:`_FINE` values across the gain
@@ -928,11 +990,11 @@ def _boundary(spec, gains):
 
 #: Periodic limits of the map's curves already computed in this process (a pure function of
 #: the graph and the gains: a resumed or repeated sweep draws the same curve without them).
-_LIMITS = {}
+_LIMITS: dict[tuple[Any, ...], float] = {}
 _LIMITS_SIZE = 10_000
 
 
-def _memo_limit(network, theta, lam, cbar):
+def _memo_limit(network: Network, theta: float, lam: float, cbar: float) -> float:
     key = (tuple(network.edges), tuple(float(b) for b in network.pinning), theta, lam, cbar)
     if key not in _LIMITS:
         if len(_LIMITS) >= _LIMITS_SIZE:
@@ -941,7 +1003,7 @@ def _memo_limit(network, theta, lam, cbar):
     return _LIMITS[key]
 
 
-def _write_outputs(result, directory):
+def _write_outputs(result: SweepResult, directory: Path) -> None:
     """``stability-map.png``, ``stability-map.svg`` and ``sweep.json`` (last), atomically."""
     from .fileio import write_json
     from .stability_map import MAP_STEM, plot_stability_map
@@ -964,11 +1026,11 @@ def _write_outputs(result, directory):
 
 
 # ---------------------------------------------------------------------------------- the text
-def _fmt(value, spec=".4g"):
+def _fmt(value: float | None, spec: str = ".4g") -> str:
     return "-" if value is None else format(value, spec)
 
 
-def format_sweep(result, directory=None):
+def format_sweep(result: SweepResult, directory: str | PathLike[str] | None = None) -> str:
     """The table of a sweep as text (one line per point) under a header line; with
     ``directory``, a last line naming the files written there."""
     s = result.spec

@@ -8,7 +8,7 @@ sampled-data LMIs, and every number it reports is re-verified in numpy.
 The switched loop
 -----------------
 On ``[t_l, t_{l+1})`` the graph ``G_σ`` is active and the loop is the fixed-topology loop of
-:func:`synth.sampled.consensus_loop` for ``G_σ`` (``m = 1``; every spatial component is a
+:func:`synth.certify.loop.consensus_loop` for ``G_σ`` (``m = 1``; every spatial component is a
 copy): state ``ξ_p = (e, x̃_l for the links l of G_p)``, one clock per link, ``z_l`` the link's
 sampling deviation (reset to 0 at its instants).  At a switching instant ``p -> q``
 (:mod:`sim_validate.model`, Assumption 27):
@@ -73,11 +73,16 @@ candidate is re-verified (:func:`verify_switching`) and the reported ``μ``, ``�
 decay rate are computed from the verified matrices, not taken from the solver.
 """
 
+from __future__ import annotations
+
 import math
 import time
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from .certify import (
     EPS,
@@ -88,8 +93,13 @@ from .certify import (
     negative_definite,
     verdict,
 )
+from .certify.loop import consensus_loop, link_weights
 from .exceptions import InputError
-from .sampled import consensus_loop, link_weights
+
+if TYPE_CHECKING:
+    from .certify.loop import SampledDataSystem
+    from .graph import Network
+    from .progress import Progress
 
 __all__ = ["SwitchingSet", "SwitchingCertificate", "switching_set", "jump_map",
            "verify_switching", "min_jump", "certify_switching", "MODE_ROW_LIMIT"]
@@ -116,35 +126,38 @@ CONDITION_LIMIT = 1e7
 class SwitchingSet:
     """The modes of a switching set: graphs, gains, each mode's loop and links."""
 
-    networks: list
+    networks: list[Network]
     theta: float
     lam: float
     cbar: float
-    systems: list = field(repr=False)
-    links: list = field(repr=False)
-    _jumps: dict = field(default_factory=dict, repr=False)
+    systems: list[SampledDataSystem] = field(repr=False)
+    links: list[list[tuple[int, int]]] = field(repr=False)
+    _jumps: dict[tuple[int, int], NDArray[np.float64]] = field(default_factory=dict, repr=False)
 
     @property
-    def N(self):
+    def N(self) -> int:
+        """The number of followers (the same in every mode)."""
         return self.networks[0].N
 
     @property
-    def names(self):
+    def names(self) -> list[str]:
+        """The graphs' names, by mode."""
         return [net.name for net in self.networks]
 
-    def pairs(self):
+    def pairs(self) -> list[tuple[int, int]]:
         """Every ordered pair of distinct modes ``(p, q)`` (a switching ``p -> q``)."""
         M = len(self.networks)
         return [(p, q) for p in range(M) for q in range(M) if p != q]
 
-    def jump(self, p, q):
+    def jump(self, p: int, q: int) -> NDArray[np.float64]:
         """``J_pq`` (:func:`jump_map`), built once per pair: every verification uses it."""
         if (p, q) not in self._jumps:
             self._jumps[(p, q)] = jump_map(self.links[p], self.links[q], self.N)
         return self._jumps[(p, q)]
 
 
-def switching_set(networks, theta, lam, cbar):
+def switching_set(networks: Iterable[Network], theta: float, lam: float,
+                  cbar: float) -> SwitchingSet:
     """Check a switching set and build every mode's loop (structure ``"full"``).
 
     Raises
@@ -176,11 +189,12 @@ def switching_set(networks, theta, lam, cbar):
     return SwitchingSet(networks, float(theta), float(lam), float(cbar), systems, links)
 
 
-def jump_map(links_p, links_q, N):
+def jump_map(links_p: Sequence[tuple[int, int]], links_q: Sequence[tuple[int, int]],
+             N: int) -> NDArray[np.float64]:
     """``J_pq``: the state of mode ``q`` right after a switching from mode ``p`` (Assumption 27).
 
     ``ξ = (e_1, ..., e_N, x̃_l for l in links)`` (2 states each, the order of
-    :func:`synth.sampled.consensus_loop`).  ``e`` and the links of both modes are kept; a new
+    :func:`synth.certify.loop.consensus_loop`).  ``e`` and the links of both modes are kept; a new
     follower link ``(i, j)`` gets ``x̃_(j,j)``, a new leader link ``(i, 0)`` gets 0.
     """
     index_p = {link: k for k, link in enumerate(links_p)}
@@ -207,17 +221,18 @@ class _Verified:
     ok: bool
     reason: str
     mu: float = math.inf
-    mu_pairs: dict = field(default_factory=dict)
-    margins: list = field(default_factory=list)
+    mu_pairs: dict[tuple[int, int], float] = field(default_factory=dict)
+    margins: list[float] = field(default_factory=list)
     kappa: float = math.inf
     outcome: CertificateStatus = CertificateStatus.NOT_CERTIFIED
 
 
-def _refused(outcome, reason, **more):
+def _refused(outcome: CertificateStatus, reason: str, **more: Any) -> _Verified:
     return _Verified(False, reason, outcome=outcome, **more)
 
 
-def verify_switching(sset, P, W, tau_M, alpha, mu=None):
+def verify_switching(sset: SwitchingSet, P: Sequence[ArrayLike], W: Sequence[ArrayLike],
+                     tau_M: float, alpha: float, mu: float | None = None) -> _Verified:
     """Re-verify a switching certificate in numpy, from the definitions.
 
     Conditions (the theorem of the module docstring), each strict with a stated margin:
@@ -251,71 +266,112 @@ def verify_switching(sset, P, W, tau_M, alpha, mu=None):
         (``{(p, q): μ_pq}``) computed from the matrices and inflated by :data:`MU_ROUNDING`;
         each mode's relative LMI margin; ``kappa``.
     """
-    margins, lo, hi, checks = [], math.inf, 0.0, []
-    refused = CertificateStatus.NOT_CERTIFIED
     if len(P) != len(sset.systems) or len(W) != len(sset.systems):
-        return _refused(refused, "one P and one W per mode are needed")
-    conditions = {}
-    for p, (s, Pp, Wp) in enumerate(zip(sset.systems, P, W)):
-        name = sset.names[p]
-        Pp = np.asarray(Pp, dtype=float)
-        Wp = np.asarray(Wp, dtype=float)
-        if Pp.shape != (s.n, s.n) or Wp.shape != (s.p,):
-            return _refused(refused, f"{name}: matrices of the wrong shape")
-        if not (np.all(np.isfinite(Pp)) and np.all(np.isfinite(Wp))):
-            return _refused(refused, f"{name}: non-finite values")
-        if np.any(Wp < 0):
-            return _refused(refused, f"{name}: a negative Wirtinger weight")
-        Pp = (Pp + Pp.T) / 2
-        eig = np.linalg.eigvalsh(Pp)
-        if eig[0] <= 0 or eig[-1] / eig[0] > CONDITION_LIMIT:
-            return _refused(refused, f"{name}: P is not positive definite with condition "
-                                     f"below {CONDITION_LIMIT:g}")
-        conditions[p] = eig[-1] / eig[0]
-        lo, hi = min(lo, eig[0]), max(hi, eig[-1])
-        Wl = [np.array([[w]]) for w in Wp]
-        Phi = lkf_matrix(s, Pp, Wl, tau_M, alpha, "wirtinger")
-        check = negative_definite(f"{name}: the mode LMI", Phi,
-                                  lkf_scale(s, Pp, Wl, tau_M, alpha, "wirtinger"))
-        margins.append(float(check.margin))
-        if not check.passed:
-            out = verdict([check])
-            return _refused(out.outcome, out.detail, margins=margins)
-    pairs = {}
-    for p, q in sset.pairs():
-        Pp = (np.asarray(P[p], float) + np.asarray(P[p], float).T) / 2
-        Pq = (np.asarray(P[q], float) + np.asarray(P[q], float).T) / 2
-        J = sset.jump(p, q)
-        Lc = np.linalg.cholesky(Pp)
-        X = np.linalg.solve(Lc, np.linalg.solve(Lc, J.T @ Pq @ J).T)
-        value = float(np.linalg.eigvalsh((X + X.T) / 2)[-1])
-        index_p = {link: k for k, link in enumerate(sset.links[p])}
-        for kq, link in enumerate(sset.links[q]):
-            if link in index_p:
-                wq, wp = float(W[q][kq]), float(W[p][index_p[link]])
-                if wq > 0:
-                    value = max(value, wq / wp if wp > 0 else math.inf)
-        pairs[(p, q)] = value * (1 + MU_ROUNDING)
-        if mu is not None:
-            # λ̃ (1 + m) <= mu with m above the rounding of λ̃ (n ε cond(P_p); 4ε for a ratio)
-            tolerance = max(len(Pp) * EPS * conditions[p], 4 * EPS)
-            margin = mu / value - 1 if value > 0 else math.inf
-            checks.append(Check(f"jump {sset.names[p]} -> {sset.names[q]} (mu = {mu:.6g})",
-                                margin, tolerance))
+        return _refused(CertificateStatus.NOT_CERTIFIED, "one P and one W per mode are needed")
+    bounds = _ModeBounds()
+    for p in range(len(sset.systems)):
+        failure = _verify_mode(sset, p, P[p], W[p], tau_M, alpha, bounds)
+        if failure is not None:
+            return failure
+    pairs, checks = _jump_bounds(sset, P, W, mu, bounds.conditions)
     worst = max(pairs.values())
     if not math.isfinite(worst):
-        return _refused(refused, "a persisting link has weight 0 before a switching and > 0 "
-                                 "after it", mu=worst, mu_pairs=pairs, margins=margins)
+        return _refused(CertificateStatus.NOT_CERTIFIED, "a persisting link has weight 0 before "
+                        "a switching and > 0 after it", mu=worst, mu_pairs=pairs,
+                        margins=bounds.margins)
     if checks:
         out = verdict(checks)
         if not out.ok:
-            return _refused(out.outcome, out.detail, mu=worst, mu_pairs=pairs, margins=margins)
-    return _Verified(True, "verified", worst, pairs, margins, hi / lo,
+            return _refused(out.outcome, out.detail, mu=worst, mu_pairs=pairs,
+                            margins=bounds.margins)
+    return _Verified(True, "verified", worst, pairs, bounds.margins, bounds.hi / bounds.lo,
                      CertificateStatus.CERTIFIED)
 
 
+@dataclass
+class _ModeBounds:
+    """What the per-mode checks of :func:`verify_switching` gather: each mode's relative LMI
+    margin, the extreme eigenvalues of every ``P_p`` and each ``P_p``'s condition number."""
+
+    margins: list[float] = field(default_factory=list)
+    lo: float = math.inf
+    hi: float = 0.0
+    conditions: dict[int, float] = field(default_factory=dict)
+
+
+def _verify_mode(sset: SwitchingSet, p: int, P: ArrayLike, W: ArrayLike, tau_M: float,
+                 alpha: float, bounds: _ModeBounds) -> _Verified | None:
+    """Mode ``p``'s conditions (shapes, finite values, ``W >= 0``, ``P ≻ 0`` well conditioned,
+    the mode LMI ``≺ 0``): the refusal, or None (``bounds`` updated)."""
+    s, name = sset.systems[p], sset.names[p]
+    refused = CertificateStatus.NOT_CERTIFIED
+    Pp = np.asarray(P, dtype=float)
+    Wp = np.asarray(W, dtype=float)
+    if Pp.shape != (s.n, s.n) or Wp.shape != (s.p,):
+        return _refused(refused, f"{name}: matrices of the wrong shape")
+    if not (np.all(np.isfinite(Pp)) and np.all(np.isfinite(Wp))):
+        return _refused(refused, f"{name}: non-finite values")
+    if np.any(Wp < 0):
+        return _refused(refused, f"{name}: a negative Wirtinger weight")
+    Pp = (Pp + Pp.T) / 2
+    eig = np.linalg.eigvalsh(Pp)
+    if eig[0] <= 0 or eig[-1] / eig[0] > CONDITION_LIMIT:
+        return _refused(refused, f"{name}: P is not positive definite with condition "
+                                 f"below {CONDITION_LIMIT:g}")
+    bounds.conditions[p] = eig[-1] / eig[0]
+    bounds.lo, bounds.hi = min(bounds.lo, eig[0]), max(bounds.hi, eig[-1])
+    Wl = [np.array([[w]]) for w in Wp]
+    Phi = lkf_matrix(s, Pp, Wl, tau_M, alpha, "wirtinger")
+    check = negative_definite(f"{name}: the mode LMI", Phi,
+                              lkf_scale(s, Pp, Wl, tau_M, alpha, "wirtinger"))
+    bounds.margins.append(float(check.margin))
+    if not check.passed:
+        out = verdict([check])
+        return _refused(out.outcome, out.detail, margins=bounds.margins)
+    return None
+
+
+def _jump_bounds(sset: SwitchingSet, P: Sequence[ArrayLike], W: Sequence[ArrayLike],
+                 mu: float | None, conditions: Mapping[int, float]
+                 ) -> tuple[dict[tuple[int, int], float], list[Check]]:
+    """``{(p, q): μ_pq}`` inflated by :data:`MU_ROUNDING`, and with a claimed ``mu`` the check
+    ``λ̃_pq (1 + m) <= mu`` of every pair."""
+    pairs: dict[tuple[int, int], float] = {}
+    checks: list[Check] = []
+    for p, q in sset.pairs():
+        value = _jump_value(sset, P, W, p, q)
+        pairs[(p, q)] = value * (1 + MU_ROUNDING)
+        if mu is not None:
+            # λ̃ (1 + m) <= mu with m above the rounding of λ̃ (n ε cond(P_p); 4ε for a ratio)
+            tolerance = max(len(np.asarray(P[p])) * EPS * conditions[p], 4 * EPS)
+            margin = mu / value - 1 if value > 0 else math.inf
+            checks.append(Check(f"jump {sset.names[p]} -> {sset.names[q]} (mu = {mu:.6g})",
+                                margin, tolerance))
+    return pairs, checks
+
+
+def _jump_value(sset: SwitchingSet, P: Sequence[ArrayLike], W: Sequence[ArrayLike], p: int,
+                q: int) -> float:
+    """``λ̃_pq``: the largest of ``λ_max(P_p^{-1/2} J^T P_q J P_p^{-1/2})`` and the weight ratios
+    ``W_{q,l} / W_{p,l}`` of the persisting links (computed, before the inflation)."""
+    Pp = (np.asarray(P[p], float) + np.asarray(P[p], float).T) / 2
+    Pq = (np.asarray(P[q], float) + np.asarray(P[q], float).T) / 2
+    J = sset.jump(p, q)
+    Lc = np.linalg.cholesky(Pp)
+    X = np.linalg.solve(Lc, np.linalg.solve(Lc, J.T @ Pq @ J).T)
+    value = float(np.linalg.eigvalsh((X + X.T) / 2)[-1])
+    Wp, Wq = np.asarray(W[p], float), np.asarray(W[q], float)
+    index_p = {link: k for k, link in enumerate(sset.links[p])}
+    for kq, link in enumerate(sset.links[q]):
+        if link in index_p:
+            wq, wp = float(Wq[kq]), float(Wp[index_p[link]])
+            if wq > 0:
+                value = max(value, wq / wp if wp > 0 else math.inf)
+    return value
+
+
 # ----------------------------------------------------------------------------- the solver
-def _joint_problem(sset, tau_M):
+def _joint_problem(sset: SwitchingSet, tau_M: float) -> dict[str, Any]:
     """The joint problem of every mode at fixed ``τ_M``; ``2α``, ``pen = (π²/4) e^{-2ατ_M}`` and
     ``μ`` are cvxpy parameters (DPP), so it is compiled once."""
     import cvxpy as cp
@@ -365,15 +421,16 @@ class _Point:
     alpha: float
     mu: float
     verified: _Verified = field(repr=False)
-    P: list = field(repr=False)
-    W: list = field(repr=False)
+    P: list[NDArray[np.float64]] = field(repr=False)
+    W: list[NDArray[np.float64]] = field(repr=False)
 
     @property
-    def threshold(self):
+    def threshold(self) -> float:
         return max(math.log(self.mu), 0.0) / (2 * self.alpha)
 
 
-def _try(built, sset, alpha, mu, counter):
+def _try(built: dict[str, Any], sset: SwitchingSet, alpha: float, mu: float,
+         counter: dict[str, Any]) -> _Point | None:
     """Solve at ``(α, μ)``; the verified point, or None (recorded in ``counter["records"]``
     as ``(α, ln μ, feasible)``, with the verified ``μ`` when feasible)."""
     built["two_alpha"].value = 2 * alpha
@@ -386,10 +443,11 @@ def _try(built, sset, alpha, mu, counter):
     return point
 
 
-def _solve_and_verify(built, sset, alpha, counter):
+def _solve_and_verify(built: dict[str, Any], sset: SwitchingSet, alpha: float,
+                      counter: dict[str, Any]) -> _Point | None:
     import cvxpy as cp
 
-    from .splitloop import _solve_fresh
+    from .certify.split import _solve_fresh
 
     counter["solves"] += 1
     t0 = time.perf_counter()
@@ -411,7 +469,9 @@ def _solve_and_verify(built, sset, alpha, counter):
     return _Point(alpha, check.mu, check, P, W)
 
 
-def min_jump(sset, tau_M, alpha, rel_tol=0.03, built=None, counter=None):
+def min_jump(sset: SwitchingSet, tau_M: float, alpha: float, rel_tol: float = 0.03,
+             built: dict[str, Any] | None = None,
+             counter: dict[str, Any] | None = None) -> _Point | None:
     """The smallest verified ``μ`` at decay rate ``α``: a bisection on ``ln μ``.
 
     Returns the best verified :class:`_Point` (its ``μ`` recomputed from the matrices, which is
@@ -428,7 +488,7 @@ def min_jump(sset, tau_M, alpha, rel_tol=0.03, built=None, counter=None):
     hi_known = [m for a, m, ok in records if ok and a >= alpha]
     hi = min(hi_known, default=math.log(MU_MAX))
 
-    def attempt(log_mu):
+    def attempt(log_mu: float) -> _Point | None:
         return _try(built, sset, alpha, math.exp(log_mu), counter)
 
     best = attempt(hi)
@@ -502,52 +562,54 @@ class SwitchingCertificate:
 
     certified: bool
     status: str
-    names: list
-    gains: dict
+    names: list[str]
+    gains: dict[str, float]
     tau_M: float
     outcome: CertificateStatus | None = None
     alpha: float | None = None
     mu: float | None = None
-    mu_pairs: dict = field(default_factory=dict)
+    mu_pairs: dict[str, float] = field(default_factory=dict)
     adt_threshold: float | None = None
     common: bool = False
     kappa: float | None = None
-    per_mode: list = field(default_factory=list)
+    per_mode: list[dict[str, Any]] = field(default_factory=list)
     average_dwell: float | None = None
     decay_rate: float | None = None
     decay_alpha: float | None = None
     decay_mu: float | None = None
-    evaluated: list = field(default_factory=list)
+    evaluated: list[tuple[float, float]] = field(default_factory=list)
     solves: int = 0
     solve_seconds: float = 0.0
-    P: list = field(default_factory=list, repr=False)
-    W: list = field(default_factory=list, repr=False)
-    jumps: dict = field(default_factory=dict, repr=False)
+    P: list[NDArray[np.float64]] = field(default_factory=list, repr=False)
+    W: list[NDArray[np.float64]] = field(default_factory=list, repr=False)
+    jumps: dict[tuple[int, int], float] = field(default_factory=dict, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.outcome is None:
             self.outcome = (CertificateStatus.CERTIFIED if self.certified
                             else CertificateStatus.NOT_CERTIFIED)
 
     @property
-    def dwell_threshold(self):
+    def dwell_threshold(self) -> float | None:
         """``τ_d^* = τ_a^*``: one rate for every mode (module docstring)."""
         return self.adt_threshold
 
     @property
-    def common_up_to_rounding(self):
+    def common_up_to_rounding(self) -> bool:
         """``μ`` above 1 by no more than the verification's rounding allowance (e.g. two graphs
         with the same links): a functional that is common in exact arithmetic."""
         return self.mu is not None and 1.0 < self.mu <= (1 + MU_ROUNDING) ** 2
 
-    def rate_at(self, tau_a):
+    def rate_at(self, tau_a: float) -> float | None:
         """The certified state decay rate ``α - ln μ / (2τ_a)`` of this certificate (None
         below the threshold)."""
-        if not self.certified or tau_a <= self.adt_threshold:
+        if not self.certified or self.adt_threshold is None or tau_a <= self.adt_threshold:
             return None
+        assert self.alpha is not None and self.mu is not None   # set when certified
         return self.alpha - max(math.log(self.mu), 0.0) / (2 * tau_a)
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
+        """A JSON-ready dictionary (without the matrices)."""
         return {"certified": self.certified, "status": self.status, "graphs": self.names,
                 "gains": self.gains, "tau_M": self.tau_M, "alpha": self.alpha, "mu": self.mu,
                 "mu_pairs": self.mu_pairs, "adt_threshold": self.adt_threshold,
@@ -561,7 +623,7 @@ class SwitchingCertificate:
                             "mu_pq from the verified matrices"] if self.certified else []}
 
 
-def _alpha_cap(sset):
+def _alpha_cap(sset: SwitchingSet) -> float:
     """No certificate has ``α`` at or above ``-max_p`` (continuous-time abscissa of mode p):
     the loop under continuous measurement is the limit ``τ_M -> 0``."""
     worst = -math.inf
@@ -570,8 +632,11 @@ def _alpha_cap(sset):
     return -worst
 
 
-def certify_switching(networks, theta, lam, cbar, tau_M, alpha=None, average_dwell=None,
-                      rel_tol=0.04, evaluations=4, progress=None):
+def certify_switching(networks: Sequence[Network] | SwitchingSet, theta: float, lam: float,
+                      cbar: float, tau_M: float, alpha: float | None = None,
+                      average_dwell: float | None = None, rel_tol: float = 0.04,
+                      evaluations: int = 4,
+                      progress: Progress | None = None) -> SwitchingCertificate:
     """Certify the switched loop: per-mode functionals, the jump bound and ``τ_a^*``.
 
     Parameters
@@ -606,7 +671,8 @@ def certify_switching(networks, theta, lam, cbar, tau_M, alpha=None, average_dwe
     sset = networks if isinstance(networks, SwitchingSet) else switching_set(
         networks, theta, lam, cbar)
     gains = {"theta": sset.theta, "lambda": sset.lam, "cbar": sset.cbar}
-    base = dict(names=sset.names, gains=gains, tau_M=float(tau_M), average_dwell=average_dwell)
+    base: dict[str, Any] = dict(names=sset.names, gains=gains, tau_M=float(tau_M),
+                                average_dwell=average_dwell)
     counter = {"solves": 0, "seconds": 0.0, "progress": progress}
     cap = _alpha_cap(sset)
     if cap <= 0:
@@ -653,7 +719,8 @@ def certify_switching(networks, theta, lam, cbar, tau_M, alpha=None, average_dwe
 _GOLDEN = (math.sqrt(5) - 1) / 2
 
 
-def _search(sset, tau_M, cap, rel_tol, evaluations, built, counter):
+def _search(sset: SwitchingSet, tau_M: float, cap: float, rel_tol: float, evaluations: int,
+            built: dict[str, Any], counter: dict[str, Any]) -> list[_Point]:
     """Golden sections on ``α`` for the smallest ``τ_a^*``; every verified point is kept."""
     # the largest α with a joint certificate at μ = MU_MAX: halve from the cap until one is
     # found, then bisect to 10 %
@@ -674,7 +741,7 @@ def _search(sset, tau_M, cap, rel_tol, evaluations, built, counter):
             lo = mid
     points = {}
 
-    def value(a):
+    def value(a: float) -> float:
         if a not in points:
             points[a] = min_jump(sset, tau_M, a, rel_tol, built, counter)
         pt = points[a]

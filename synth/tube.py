@@ -8,12 +8,13 @@ tracked by the linear law (3.7) without repulsion.
 The reduction (Appendix C, E-C.2; :mod:`synth.formation`): the formation errors
 ``e_i = x_i - x_0 - f_i`` and the observers' errors obey exactly the consensus loop
 (2.17)–(2.19) of the same graph and gains, per coordinate of the plane
-(:func:`synth.sampled.consensus_loop`, ``ξ = [e; x̃]``), driven by the leader's input ``u_0``
+(:func:`synth.certify.loop.consensus_loop`, ``ξ = [e; x̃]``), driven by the leader's input ``u_0``
 only.
 
 Theorem (tube)
 --------------
-Let a certificate of :func:`synth.certify.certify` hold for the whole loop with rate ``α >= 0``
+Let a certificate of :func:`synth.certify.search.certify` hold for the whole loop with rate
+``α >= 0``
 — ``V̇ + 2αV <= μ ||u_0||²`` between samples (``μ = 0`` for a leader without input), V not
 increasing at samples, ``V >= ξ^T P ξ`` — and let every link take its first sample at
 ``t = 0`` ((2.11): the Wirtinger terms of V vanish then, ``V(0) = Σ_d ξ_d(0)^T P ξ_d(0)`` over
@@ -53,8 +54,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .certify import CertificateStatus, certify, input_certificates
+from .certify.loop import consensus_loop
 from .exceptions import InputError
-from .sampled import consensus_loop
 
 if TYPE_CHECKING:
     from .graph import Network
@@ -83,7 +84,7 @@ class TubeCertificate:
     method : str
     margin : float or None
         The verified margin of the loop certificate.
-    outcome : synth.certify.CertificateStatus
+    outcome : synth.certify.outcome.CertificateStatus
         Derived from ``certified`` when not given.
     """
 
@@ -135,7 +136,7 @@ def _matrix(name, value, rows, cols):
 
 def _loop_certificate(system, tau_M, tau_m, delta0, method):
     """The whole-loop certificate the tube rests on: ``(certificate, alpha, mu)``, the α = 0 one
-    when ``δ_0 = 0``, else the input-to-state one of :func:`synth.certify.input_certificates`
+    when ``δ_0 = 0``, else the input-to-state one of :func:`synth.certify.search.input_certificates`
     with the smallest ``μ/(2α)``."""
     if delta0 == 0:
         cert = certify(system, tau_M, tau_m, method, 0.0)
@@ -161,7 +162,7 @@ def tube_certificate(network: Network, theta: float, lam: float, cbar: float, ta
         Initial formation errors ``(r_i - r_0 - f_i, v_i - v_0)`` per follower.
     xt0 : array, shape (L, 2, m)
         Initial observer errors ``(r_j - r̂_l, v_j - v̂_l)`` per link, in the order of
-        :func:`synth.sampled.consensus_loop` (sorted ``(receiver, sender)``).
+        :func:`synth.certify.loop.consensus_loop` (sorted ``(receiver, sender)``).
     offsets : array, shape (N, m)
         The formation offsets ``f_{i,r}`` at t = 0; their mutual distances (and their distances
         to the leader, ``||f_{i,r}||``) must not change with time (constant offsets, or a rigid

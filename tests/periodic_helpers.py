@@ -8,7 +8,7 @@ obeys ``x_{k+1} = Φ(h) x_k`` with the ZOH monodromy
 read off the block exponential ``exp([[A, BK], [0, 0]] h) = [[e^{Ah}, ∫_0^h e^{As} ds BK],
 [0, I]]`` (Van Loan).  The *periodic limit* is the first ``h`` at which ``ρ(Φ(h)) >= 1``: no
 certificate for aperiodic sampling on ``(0, τ_M]`` can reach beyond it.  Everything is built
-from ``A, B, K`` here, without :mod:`synth.sampled`, so it checks that module along with the
+from ``A, B, K`` here, without :mod:`synth.certify.loop`, so it checks that module along with the
 certificates.  ``benchmarks/bench_certify.py`` keeps a labelled copy (a script cannot import
 ``tests/``); ``tests/synth/test_certify.py`` checks that the two agree.
 """

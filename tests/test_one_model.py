@@ -2,7 +2,7 @@
 
 For random graphs (with cycles) and random gains, every link samples with one period T at its
 own phase; between two cycle boundaries the exact simulation must follow the monodromy
-``Φ`` of :func:`synth.attack.monodromy`, built from :func:`synth.sampled.consensus_loop`:
+``Φ`` of :func:`synth.attack.monodromy`, built from :func:`synth.certify.loop.consensus_loop`:
 ``ζ((k+1)T) = Φ ζ(kT)`` with ``ζ = (e, x̃_l, z_l)`` read off the simulation
 (``x̃_l = x̂_l - x_j``, ``z_l = p_l - (r̂_l - r_j)``).  Tolerance: relative 1e-9 of the state's
 size — the two sides propagate the same linear loop along different paths (matrix
@@ -27,8 +27,8 @@ from sim_validate.schedule import Schedule
 from sim_validate.signals import LeaderInput
 from sim_validate.simulate import simulate
 from synth.attack import Pattern, monodromy
+from synth.certify.loop import consensus_loop, link_weights
 from synth.graph import Network
-from synth.sampled import consensus_loop, link_weights
 
 
 def _random_case(seed):

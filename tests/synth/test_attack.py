@@ -25,12 +25,12 @@ from synth.attack import (
     pattern_schedule,
     write_schedule_csv,
 )
+from synth.certify.loop import consensus_loop, link_weights
+from synth.certify.network import certify_network
 from synth.cli import main
 from synth.examples import load_example
 from synth.exceptions import InputError
 from synth.graph import Network
-from synth.netcert import certify_network
-from synth.sampled import consensus_loop, link_weights
 
 DEFAULT = (13.0, 1.2, 1.0)
 
@@ -205,7 +205,7 @@ def test_cli_attack_bad_input(capsys, argv, message):
 def test_growth_rate_closed_form():
     """One state, one clock: ẋ = -a x + b x(t_k) (z = x(t_k) - x): over a period h the
     state is multiplied by e^{-ah} + (b/a)(1 - e^{-ah}); growth rate ln|that| / h."""
-    from synth.sampled import SampledDataSystem
+    from synth.certify.loop import SampledDataSystem
 
     a, b, h = 1.0, 3.0, 0.7
     system = SampledDataSystem([[b - a]], [[b]], [[a - b]], [[-b]], [[0.0]], [[0]])
@@ -232,7 +232,7 @@ def test_cli_certify_bracket(capsys):
 def test_lifted_network_certificate_is_below_the_attack(destabilising, default_loop):
     """--method lifted on the default example (acyclic: one clock per block): at least the
     issue's 0.15 s (measured 0.1598 s), and below the smallest destabilising τ_M found."""
-    from synth.netcert import certify_network_lifted
+    from synth.certify.network import certify_network_lifted
 
     net, system = default_loop
     cert = certify_network_lifted(net, *DEFAULT, 0.1, 0.01, max_tau=True)
@@ -246,9 +246,9 @@ def test_lifted_network_certificate_is_below_the_attack(destabilising, default_l
 
 def test_lifted_refuses_a_cyclic_graph(capsys):
     ring = Network.from_edges(3, [(1, 2), (2, 3), (3, 1)], [1], name="ring")
+    from synth.certify.loop import link_components
+    from synth.certify.network import certify_network_lifted
     from synth.exceptions import InputError
-    from synth.netcert import certify_network_lifted
-    from synth.sampled import link_components
 
     assert link_components(ring, consensus_loop(ring, 8, 0.8, 1, structure="full")) is None
     with pytest.raises(InputError, match="ring: --method lifted needs an acyclic"):

@@ -10,14 +10,14 @@ import pytest
 from periodic_helpers import A_BENCH, B_BENCH, K_BENCH, periodic_limit, zoh_radius
 from scipy.linalg import expm
 
-from synth import certify as certify_module
 from synth.certify import certify, decay_rate, max_tau_M, ultimate_bound
+from synth.certify import search as certify_module
+from synth.certify.loop import consensus_components, consensus_loop, lift, zoh_loop
+from synth.certify.network import certify_network
 from synth.cli import main
 from synth.examples import load_example
 from synth.exceptions import InputError
 from synth.graph import Network
-from synth.netcert import certify_network
-from synth.sampled import consensus_components, consensus_loop, lift, zoh_loop
 
 
 def periodic_limit_zoh(A, B, K, hmax=3.0, steps=6000):
@@ -45,7 +45,7 @@ def test_benchmark_methods_in_order_of_conservatism(benchmark_limits):
 
 def test_the_benchmark_script_has_the_same_periodic_limit(monkeypatch):
     """``benchmarks/bench_certify.py`` keeps its own copy of the periodic limit (a script cannot
-    import ``tests/``), through :mod:`synth.sampled`'s lifted flow: it finds the same first
+    import ``tests/``), through :mod:`synth.certify.loop`'s lifted flow: it finds the same first
     unstable period on the same grid as the independent ZOH monodromy here."""
     folder = Path(__file__).resolve().parents[2] / "benchmarks"
     monkeypatch.syspath_prepend(str(folder))  # the script imports benchmarks/_common.py

@@ -1,5 +1,5 @@
-"""The lifted certificate (synth.lifted): a quadratic Lyapunov function of the sampled state,
-every interval of [τ_m, τ_M] covered by a rigorous remainder bound.
+"""The lifted certificate (synth.certify.lifted): a quadratic Lyapunov function of the sampled
+state, every interval of [τ_m, τ_M] covered by a rigorous remainder bound.
 
 Reference values: the exact periodic limit of the standard benchmark, 1.729414 s (bisection on
 the spectral radius of the monodromy, computed here); the issue's target 1.7285 s.  Soundness:
@@ -14,8 +14,8 @@ import pytest
 from periodic_helpers import A_BENCH, B_BENCH, K_BENCH, periodic_limit, zoh_radius
 
 from synth.attack import attack
-from synth.lifted import certify_lifted, max_tau_lifted, verify_lifted
-from synth.sampled import zoh_loop
+from synth.certify.lifted import certify_lifted, max_tau_lifted, verify_lifted
+from synth.certify.loop import zoh_loop
 
 BENCH = zoh_loop(A_BENCH, B_BENCH, K_BENCH)
 BENCH_RADIUS = zoh_radius(A_BENCH, B_BENCH, K_BENCH)
@@ -87,8 +87,8 @@ def test_interval_certificate_of_an_unstable_continuous_loop():
 
 
 def test_one_clock_only():
+    from synth.certify.loop import SampledDataSystem
     from synth.exceptions import InputError
-    from synth.sampled import SampledDataSystem
 
     two = SampledDataSystem([[-1.0, 0], [0, -1]], np.eye(2), -np.eye(2), np.zeros((2, 2)),
                             np.zeros((2, 1)), [[0], [1]])

@@ -14,13 +14,14 @@ import numpy as np
 import pytest
 from scipy.linalg import expm
 
-from sim_validate.design_check import validate_design
+from sim_validate.checks.design import validate_design
 from sim_validate.validate import DECAY_RTOL
+from synth.certify.loop import consensus_loop
+from synth.certify.network import certify_network
+from synth.certify.tune import tune
 from synth.cli import main
 from synth.design import SECONDS_PER_YEAR, ValidationRequest, card_status
 from synth.examples import load_example
-from synth.netcert import certify_network, tune
-from synth.sampled import consensus_loop
 
 SYNTH = str(Path(sys.executable).parent / "synth")
 

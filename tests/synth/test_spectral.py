@@ -10,11 +10,9 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.linalg import expm
 
-from synth.exceptions import InputError
-from synth.graph import Network
-from synth.netcert import certify_network, check_size, screen, tune
-from synth.sampled import consensus_loop
-from synth.spectral import (
+from synth.certify.loop import consensus_loop
+from synth.certify.network import certify_network, check_size
+from synth.certify.spectral import (
     block_data,
     block_max_tau,
     certify_block,
@@ -25,6 +23,9 @@ from synth.spectral import (
     verify_block,
     verify_link,
 )
+from synth.certify.tune import screen, tune
+from synth.exceptions import InputError
+from synth.graph import Network
 
 
 def ring(N, pinned=(0,), chord=None):
@@ -372,7 +373,7 @@ def test_tune_walks_from_an_unstable_start_to_certified_gains(monkeypatch):
     """On the directed 10-ring the default start (θ τ_M = 1.3, λ = 0.1 θ, c̄ = 1) does not
     stabilise even the continuous-time loop: the search climbs the screen's surrogate until a
     candidate passes, then certifies.  No LMI is solved for a screened-out candidate."""
-    import synth.netcert as netcert
+    import synth.certify.tune as netcert
 
     net = ring(10)
     solved = []
@@ -435,7 +436,7 @@ def test_ultimate_bound_holds_along_a_sampled_trajectory():
     τ_M = 0.01 s, against the exact sampled trajectory (synchronous period 0.01 s, one of the
     sampling sequences it covers) driven by u0 = +1 then a square wave: Σ||e_i|| stays below
     it (the simulated plateau is about 47; the bound is conservative, several hundred)."""
-    from synth.spectral import ultimate_bound
+    from synth.certify.spectral import ultimate_bound
 
     net = undirected_path(4)
     bound, rate = ultimate_bound(net, 8.0, 0.8, 1.0, 0.01, 1.0)
@@ -465,15 +466,15 @@ def test_certify_network_reports_the_spectral_ultimate_bound():
 
 def test_solutions_do_not_depend_on_the_call_history():
     """The cached problems are solved along one path whatever came before (see
-    synth.splitloop._solve_fresh): the same network LMI gives the same bits when solved first
+    synth.certify.split._solve_fresh): the same network LMI gives the same bits when solved first
     in a process or after another one — what makes ``tune`` independent of ``jobs``."""
     import subprocess
     import sys
 
     code = ("import hashlib, numpy as np\n"
             "from synth.graph import Network\n"
-            "from synth.dense import solve_dense\n"
-            "from synth.spectral import block_data\n"
+            "from synth.certify.dense import solve_dense\n"
+            "from synth.certify.spectral import block_data\n"
             "net = Network([0, 1, 2, 3, 4, 5, 1], [1, 2, 3, 4, 5, 0, 4], np.ones(7),"
             " np.array([1.0, 0, 0, 1, 0, 0]))\n"
             "b = block_data(net, range(6))\n"

@@ -27,9 +27,9 @@ import pytest
 from cli_runner import run_cli
 from scipy.linalg import expm
 
+from synth.certify.loop import consensus_loop
 from synth.cli import main
 from synth.exceptions import InputError
-from synth.sampled import consensus_loop
 from synth.stability_map import plot_stability_map
 from synth.sweep import (
     AXES,

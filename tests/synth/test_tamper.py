@@ -10,19 +10,19 @@ of) the method's largest certified τ_M on a small case, then re-verified from i
     network blocks).
 
 Each must be rejected, and the untampered certificate accepted (so that each test can fail
-both ways).  Methods, from :data:`synth.certify.METHODS`, ``synth certify --method`` and the
+both ways).  Methods, from :data:`synth.certify.verify.METHODS`, ``synth certify --method`` and the
 other certificate modules:
 
 =================  =====================================================================
 case               certificate (verifier)
 =================  =====================================================================
-jensen, wirtinger  :func:`synth.certify.verify_values` on the standard benchmark
+jensen, wirtinger  :func:`synth.certify.verify.verify_values` on the standard benchmark
 looped, clock      the same (``synth certify --loop --method looped|clock``)
-lifted             :func:`synth.lifted.lifted_verification` on the standard benchmark
-lifted-network     :func:`synth.netcert.verify_network` of ``--method lifted`` on a path
-modal              :func:`synth.spectral.verify_block` (modal form of ``--method spectral``)
-dense              :func:`synth.spectral.verify_block` (dense form of ``--method spectral``)
-network            :func:`synth.netcert.verify_network`: the cascade of monolithic blocks
+lifted             :func:`synth.certify.lifted.lifted_verification` on the standard benchmark
+lifted-network     :func:`synth.certify.network.verify_network` of ``--method lifted`` on a path
+modal              :func:`synth.certify.spectral.verify_block` (modal form of ``--method spectral``)
+dense              :func:`synth.certify.spectral.verify_block` (dense form of ``--method spectral``)
+network            :func:`synth.certify.network.verify_network`: the cascade of monolithic blocks
                    (``--method wirtinger``; ``auto`` assigns the default example's blocks to
                    the same wirtinger LMI, and its spectral blocks are the modal/dense cases)
 switched           :func:`synth.switched.verify_switching` (a switching set)
@@ -32,7 +32,7 @@ Left out, with the reason:
 
 * the input-to-state certificates (``with_input=True``: ``--delta0``, the collision tube of
   :mod:`synth.tube`): the wirtinger/jensen functional with one more scalar μ, verified by the
-  same :func:`synth.certify.verify_values` (the jensen and wirtinger cases); they certify a
+  same :func:`synth.certify.verify.verify_values` (the jensen and wirtinger cases); they certify a
   bound at a given τ_M, not a largest τ_M, and the tube has no matrices of its own (it
   evaluates the loop certificate's P);
 * ``synth attack``: a falsification search (destabilising schedules), not a certificate;
@@ -52,11 +52,12 @@ from typing import Callable
 import numpy as np
 import pytest
 
-from synth import certify as certify_module
 from synth.certify import CertificateStatus, certify, max_tau_M, verify_values
+from synth.certify import checks as checks_module
+from synth.certify import search as certify_module
+from synth.certify.loop import zoh_loop
 from synth.examples import load_example
 from synth.graph import Network
-from synth.sampled import zoh_loop
 
 BENCH = zoh_loop([[0, 1], [0, -0.1]], [[0], [0.1]], [[-3.75, -11.5]])
 #: τ_M factor of tamper (a).
@@ -158,7 +159,7 @@ def _clock():
 
 @_builder("lifted")
 def _lifted():
-    from synth.lifted import lifted_verification, max_tau_lifted
+    from synth.certify.lifted import lifted_verification, max_tau_lifted
 
     # rel_tol 1e-5 (1.72941 s against the exact 1.729414 s): at 1e-4 the certificate keeps a
     # margin that a 1 % change of one entry of P does not use up
@@ -213,7 +214,7 @@ def _swap_certificates(cert, i, j):
 
 @_builder("network")
 def _network():
-    from synth.netcert import certify_network, verify_network
+    from synth.certify.network import certify_network, verify_network
 
     net = load_example("thesis-fig-2.3")
     gains = (13.0, 1.2, 1.0)
@@ -235,9 +236,9 @@ def _network():
 
 @_builder("lifted-network")
 def _lifted_network():
-    from synth.lifted import certify_lifted
-    from synth.netcert import certify_network_lifted, verify_network
-    from synth.sampled import consensus_loop, link_components
+    from synth.certify.lifted import certify_lifted
+    from synth.certify.loop import consensus_loop, link_components
+    from synth.certify.network import certify_network_lifted, verify_network
 
     # leader -> 1 -> 2 with weight 0.5: the two followers' blocks differ, the two links' agree
     net = Network.from_edges(2, [(1, 2)], [1], weights=[0.5], name="path")
@@ -276,7 +277,7 @@ def _lifted_network():
 
 
 def _spectral_block():
-    from synth.spectral import block_data
+    from synth.certify.spectral import block_data
 
     # a directed 6-ring with a chord, pinned at followers 1 and 4 (tests/synth/test_spectral)
     net = Network(list(range(6)) + [1], [(k + 1) % 6 for k in range(6)] + [4], np.ones(7),
@@ -288,7 +289,7 @@ GAINS = (8.0, 0.8, 1.0)
 
 
 def _block_verify(block):
-    from synth.spectral import verify_block
+    from synth.certify.spectral import verify_block
 
     def verify(cert, tau_M):
         if tau_M != cert.tau_M:
@@ -302,7 +303,7 @@ def _block_verify(block):
 
 @_builder("modal")
 def _modal():
-    from synth.spectral import block_max_tau
+    from synth.certify.spectral import block_max_tau
 
     block = _spectral_block()
     tau, cert = block_max_tau(block, *GAINS, form="modal")
@@ -325,8 +326,8 @@ def _modal():
 
 @_builder("dense")
 def _dense():
-    from synth.dense import dense_max_tau
-    from synth.spectral import block_data
+    from synth.certify.dense import dense_max_tau
+    from synth.certify.spectral import block_data
 
     net = Network(list(range(3)), [(k + 1) % 3 for k in range(3)], np.ones(3),
                   np.array([1.0, 0, 0]), name="ring-3")
@@ -440,7 +441,7 @@ def test_margin_below_tolerance_is_not_certified(monkeypatch, capsys, tmp_path):
     "not certified (margin below tolerance)", by the library and by the command line."""
     cert = certify(BENCH, 1.0, method="wirtinger")
     assert cert.certified and 0 < cert.margin < 0.5
-    monkeypatch.setattr(certify_module, "VERIFY_TOLERANCE", 0.5)  # above every margin
+    monkeypatch.setattr(checks_module, "VERIFY_TOLERANCE", 0.5)  # above every margin
     check = verify_values(BENCH, "wirtinger", cert.values, 1.0)
     assert check.outcome is CertificateStatus.MARGIN_BELOW_TOLERANCE and not check.ok
     again = certify(BENCH, 1.0, method="wirtinger")

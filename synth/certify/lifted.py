@@ -1,10 +1,10 @@
 r"""The lifted (discrete-time) certificate for one sampling clock: a quadratic Lyapunov function
 of the sampled state, with every interval in ``[τ_m, τ_M]`` covered by a rigorous bound.
 
-For a :class:`synth.sampled.SampledDataSystem` with a single clock (every ``z`` reset together,
-e.g. :func:`synth.sampled.zoh_loop`), ``z = 0`` right after each instant, so the state right
+For a :class:`synth.certify.loop.SampledDataSystem` with a single clock (every ``z`` reset together,
+e.g. :func:`synth.certify.loop.zoh_loop`), ``z = 0`` right after each instant, so the state right
 after consecutive instants obeys ``ξ_{k+1} = Φ(h_k) ξ_k`` with
-``Φ(h) = J_ξ e^{M h} J_ξ^T`` (``M`` = :attr:`~synth.sampled.SampledDataSystem.flow`).  Write
+``Φ(h) = J_ξ e^{M h} J_ξ^T`` (``M`` = :attr:`~synth.certify.loop.SampledDataSystem.flow`).  Write
 ``Φ(h) = I + h G(h)``, ``G(h) = J_ξ M φ_1(M h) J_ξ^T`` (``φ_1(X) = ∫_0^1 e^{uX} du``; ``G(0) =
 J_ξ M J_ξ^T``, the continuous loop).  Then, for ``h > 0``,
 
@@ -43,7 +43,7 @@ the rounding of ``G`` and ``G'``). ∎
 The cells are graded (:data:`GRADE`); :data:`CELLS` of them over ``[τ_m, τ_M]``.  Every
 solution is re-verified in numpy (:func:`lifted_verification`): ``P ≻ 0`` (the theorem's
 ``P ⪰ I`` is the solver's normalisation of a homogeneous condition) and every vertex LMI
-``≺ 0``, each strictly with the margin of :func:`synth.certify.negative_definite`, the
+``≺ 0``, each strictly with the margin of :func:`synth.certify.checks.negative_definite`, the
 remainder term using the computed ``λ_max(P)`` plus its rounding bound (the theorem needs an
 upper bound of it); the margin reported is the verified ``m / λ_max(P)``.
 References: the discrete-time approach to aperiodic sampling, Fujioka 2009 (IEEE TAC 54(10));
@@ -55,27 +55,26 @@ from __future__ import annotations
 import math
 import time
 from collections import OrderedDict
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
-from .certify import (
-    Certificate,
-    CertificateStatus,
+from ..exceptions import InputError
+from .checks import (
     _malformed,
     negative_definite_stack,
     positive_definite,
     rounding_bound,
     verdict,
 )
-from .exceptions import InputError
+from .outcome import Certificate, CertificateStatus
 
 if TYPE_CHECKING:
-    from .certify import Verification
-    from .progress import Progress
-    from .sampled import SampledDataSystem
+    from ..progress import Progress
+    from .checks import Verification
+    from .loop import SampledDataSystem
 
 __all__ = ["lifted_data", "certify_lifted", "verify_lifted", "lifted_verification",
            "max_tau_lifted", "CELLS"]
@@ -118,12 +117,12 @@ def _balanced(system):
     return Mb, d
 
 
-#: :func:`lifted_data` by content (:meth:`synth.sampled.SampledDataSystem.signature`, τ_M,
+#: :func:`lifted_data` by content (:meth:`synth.certify.loop.SampledDataSystem.signature`, τ_M,
 #: τ_m, cells; read-only arrays), the least recently used dropped beyond
-#: :data:`_DATA_CACHE_SIZE`: a re-verification (:func:`synth.netcert.verify_network`) or a
+#: :data:`_DATA_CACHE_SIZE`: a re-verification (:func:`synth.certify.network.verify_network`) or a
 #: second certificate of the same block at the same τ_M needs no new exponentials (measured:
 #: 0.25 s of the 0.35 s of one certificate of the standard benchmark are this data).
-_DATA_CACHE = OrderedDict()
+_DATA_CACHE: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
 #: Entries of :data:`_DATA_CACHE` (about 40 kB each for a 4-state block and 256 cells).
 _DATA_CACHE_SIZE = 32
 
@@ -203,7 +202,7 @@ def lifted_verification(system: SampledDataSystem, P: ArrayLike, tau_M: float,
                         rows: Any = None) -> Verification:
     """Re-verify ``P`` in numpy from the definitions of the module docstring.
 
-    Conditions, each strict with the margin of :func:`synth.certify.negative_definite`
+    Conditions, each strict with the margin of :func:`synth.certify.checks.negative_definite`
     (tolerance ``max(VERIFY_TOLERANCE, rounding bound / ||X||)``), in the balanced coordinates
     of the vertex data (a congruence by the exact diagonal ``D_ξ``: it keeps definiteness):
 
@@ -275,7 +274,7 @@ def certify_lifted(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0,
 
     The LMIs (``P ⪰ I``, ``P ⪯ t I``, one per vertex) go to Clarabel directly in its conic
     form (thousands of small cones: building them through a modelling layer costs more than
-    the solve).  Returns a :class:`synth.certify.Certificate` (``method = "lifted"``);
+    the solve).  Returns a :class:`synth.certify.outcome.Certificate` (``method = "lifted"``);
     ``certified`` only after :func:`verify_lifted` passed, with the verified margin and the
     certified decay rate in ``values["decay_rate"]``.
     """
@@ -350,7 +349,7 @@ def max_tau_lifted(system: SampledDataSystem, tau_m: float = 0.0, hi: float | No
                    ) -> tuple[float | None, Certificate | None]:
     """The largest ``τ_M`` the lifted certificate covers (bisection; every reported value was
     itself certified).  Returns ``(τ, Certificate)`` or ``(None, None)``."""
-    scale = 1.0 / max(np.linalg.norm(system.flow, 2), 1e-12)
+    scale = 1.0 / max(cast(float, np.linalg.norm(system.flow, 2)), 1e-12)
     lo, best = None, None
     tau = max(tau_m * 1.01, 0.1 * scale) if hi is None else hi
     for _ in range(60):  # grow until a failure brackets the limit
@@ -365,15 +364,10 @@ def max_tau_lifted(system: SampledDataSystem, tau_m: float = 0.0, hi: float | No
     else:
         return lo, best
     if lo is None:
-        lo_try = tau_m + (hi - tau_m) / 2
-        for _ in range(20):
-            c = certify_lifted(system, lo_try, tau_m, cells)
-            if c.certified:
-                lo, best = lo_try, c
-                break
-            hi, lo_try = lo_try, tau_m + (lo_try - tau_m) / 2
-        if lo is None:
+        found = _certified_below(system, tau_m, hi, cells)
+        if found is None:
             return None, None
+        lo, best, hi = found
     while hi - lo > rel_tol * lo:
         mid = (lo + hi) / 2
         c = certify_lifted(system, mid, tau_m, cells)
@@ -384,3 +378,15 @@ def max_tau_lifted(system: SampledDataSystem, tau_m: float = 0.0, hi: float | No
         else:
             hi = mid
     return lo, best
+
+
+def _certified_below(system, tau_m, hi, cells):
+    """Halve the distance from ``τ_m`` to ``hi`` (up to 20 times) until a ``τ_M`` is certified:
+    ``(τ_M, certificate, the smallest failed τ_M above it)``, or None."""
+    lo_try = tau_m + (hi - tau_m) / 2
+    for _ in range(20):
+        c = certify_lifted(system, lo_try, tau_m, cells)
+        if c.certified:
+            return lo_try, c, hi
+        hi, lo_try = lo_try, tau_m + (lo_try - tau_m) / 2
+    return None

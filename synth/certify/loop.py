@@ -31,11 +31,19 @@ LMIs ``Φ(X) ≺ 0`` whose data are these matrices; for the lifted data, ``X ⊗
 ``m = 1`` is one for every ``m`` (and the tests check it on the lifted matrices).
 """
 
+from __future__ import annotations
+
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InputError
+from ..exceptions import InputError
+
+if TYPE_CHECKING:
+    from ..graph import Network
 
 __all__ = ["SampledDataSystem", "zoh_loop", "consensus_loop", "lift", "subsystem", "link_weights",
            "cascade_components", "consensus_components", "scc_order", "link_components"]
@@ -98,30 +106,30 @@ class SampledDataSystem:
             self.supports = [np.asarray(s, dtype=int) for s in self.supports]
 
     @property
-    def n(self):
+    def n(self) -> int:
         return self.A.shape[0]
 
     @property
-    def p(self):
+    def p(self) -> int:
         return self.G.shape[1]
 
     @property
-    def L(self):
+    def L(self) -> int:
         return len(self.clocks)
 
     @property
-    def flow(self):
+    def flow(self) -> NDArray[np.float64]:
         """The matrix of ``ζ = [ξ; z]`` between resets (w = 0)."""
         return np.block([[self.A, self.G], [self.E, self.F]])
 
-    def reset(self, clock):
+    def reset(self, clock: int) -> NDArray[np.float64]:
         """The reset map of ``ζ`` at an instant of ``clock`` (zeroes its z components)."""
         J = np.eye(self.n + self.p)
         for c in self.clocks[clock]:
             J[self.n + c, self.n + c] = 0.0
         return J
 
-    def signature(self):
+    def signature(self) -> str:
         """A digest of everything an LMI built from this system depends on: the bytes and
         shapes of ``A, G, E, F, D``, the clocks, the Lyapunov blocks and the looped supports
         (not the name or the output groups).  Equal signatures: equal problems and equal
@@ -138,13 +146,13 @@ class SampledDataSystem:
                      .encode())
         return h.hexdigest()
 
-    def synchronous(self):
+    def synchronous(self) -> SampledDataSystem:
         """The same system with one clock for all of z (synchronous sampling)."""
         return SampledDataSystem(self.A, self.G, self.E, self.F, self.D, [np.arange(self.p)],
                                  self.blocks, self.output_groups, None, self.name + "-sync")
 
 
-def zoh_loop(A, B, K, name="zoh"):
+def zoh_loop(A: ArrayLike, B: ArrayLike, K: ArrayLike, name: str = "zoh") -> SampledDataSystem:
     """``ẋ = A x + B K x(t_k)`` as a :class:`SampledDataSystem` (one clock, ``z = x(t_k) - x``)."""
     A = np.asarray(A, dtype=float)
     B = np.asarray(B, dtype=float).reshape(A.shape[0], -1)
@@ -155,7 +163,8 @@ def zoh_loop(A, B, K, name="zoh"):
                              output_groups=[np.arange(n)], name=name)
 
 
-def consensus_loop(network, theta, lam, cbar, structure="agent"):
+def consensus_loop(network: Network, theta: float, lam: float, cbar: float,
+                   structure: str = "agent") -> SampledDataSystem:
     """The closed loop (2.17)–(2.19) of ``network`` in the form of :class:`SampledDataSystem`.
 
     Parameters
@@ -182,60 +191,86 @@ def consensus_loop(network, theta, lam, cbar, structure="agent"):
     weights = link_weights(network)
     links = sorted(weights)
     N, L = network.N, len(links)
-    A = np.array([[0.0, 1.0], [0.0, 0.0]])
-    B = np.array([[0.0], [1.0]])
-    C = np.array([[1.0, 0.0]])
-    KG = np.array([lam**2, 2.0 * lam])  # K_c Γ_λ
-    Lt = np.array([2.0 * theta, theta**2])
-    n = 2 * N + 2 * L
-    H = network.H
-
-    def e(i):
-        return slice(2 * i, 2 * i + 2)
-
-    def x(k):
-        return slice(2 * N + 2 * k, 2 * N + 2 * k + 2)
-
-    U = np.zeros((N, n))  # u_i as a row over ξ
-    for i in range(N):
-        for k in range(N):
-            if H[i, k] != 0:
-                U[i, e(k)] -= cbar * H[i, k] * KG
-    for idx, (i, j) in enumerate(links):
-        U[i - 1, x(idx)] -= cbar * weights[(i, j)] * KG
-    Acal = np.zeros((n, n))
-    G = np.zeros((n, L))
-    E = np.zeros((L, n))
-    D = np.zeros((n, 1))
-    for i in range(N):
-        Acal[e(i), e(i)] += A
-        Acal[e(i), :] += np.outer(B[:, 0], U[i])
-        D[e(i), 0] -= B[:, 0]
-    for idx, (i, j) in enumerate(links):
-        Acal[x(idx), x(idx)] += A - np.outer(Lt, C[0])
-        G[x(idx), idx] = -Lt
-        if j == 0:
-            D[x(idx), 0] -= B[:, 0]
-        else:
-            Acal[x(idx), :] -= np.outer(B[:, 0], U[j - 1])
-        E[idx, x(idx)] = -B[:, 0]
-    if structure == "agent":
-        blocks = [np.r_[np.arange(2 * i, 2 * i + 2),
-                        np.concatenate([np.arange(2 * N + 2 * k, 2 * N + 2 * k + 2)
-                                        for k, (a, _) in enumerate(links) if a == i + 1])]
-                  for i in range(N)]
-        supports = [blocks[i - 1] for i, _ in links]
-    elif structure == "full":
-        blocks, supports = None, None
-    else:
-        raise InputError(f"unknown structure {structure!r} (valid: agent, full)")
+    U = _control_rows(network.H, weights, links, lam, cbar)
+    Acal, G, E, D = _loop_matrices(N, links, U, theta)
+    blocks, supports = _lyapunov_structure(structure, N, links)
     return SampledDataSystem(Acal, G, E, np.zeros((L, L)), D, [np.array([k]) for k in range(L)],
                              blocks, [np.arange(2 * i, 2 * i + 2) for i in range(N)], supports,
                              name=f"consensus({network.name}, theta={theta:g}, lambda={lam:g}, "
                                   f"cbar={cbar:g})")
 
 
-def link_weights(network):
+#: The double integrator of every agent and its position output, ``(A, B, C)`` of (2.1).
+_A = np.array([[0.0, 1.0], [0.0, 0.0]])
+_B = np.array([[0.0], [1.0]])
+_C = np.array([[1.0, 0.0]])
+
+
+def _e(i):
+    """The slice of follower i's tracking error ``e_i`` in ξ (0-based i)."""
+    return slice(2 * i, 2 * i + 2)
+
+
+def _x(N, k):
+    """The slice of link k's observer error ``x̃_k`` in ξ."""
+    return slice(2 * N + 2 * k, 2 * N + 2 * k + 2)
+
+
+def _control_rows(H, weights, links, lam, cbar):
+    """``u_i`` as a row over ξ: ``u_i = -c̄ K_c Γ_λ (Σ_k H_ik e_k + Σ_l w_l x̃_l)``."""
+    N = H.shape[0]
+    KG = np.array([lam**2, 2.0 * lam])  # K_c Γ_λ
+    U = np.zeros((N, 2 * N + 2 * len(links)))
+    for i in range(N):
+        for k in range(N):
+            if H[i, k] != 0:
+                U[i, _e(k)] -= cbar * H[i, k] * KG
+    for idx, (i, j) in enumerate(links):
+        U[i - 1, _x(N, idx)] -= cbar * weights[(i, j)] * KG
+    return U
+
+
+def _loop_matrices(N, links, U, theta):
+    """``(𝒜, G, E, D)`` of the loop: ``ė_i = A e_i + B u_i - B u_0``, and for the link
+    ``l = (i, j)``: ``x̃̇_l = (A - L_θ C) x̃_l - L_θ z_l - B u_j``, ``ż_l = -B^T x̃_l``."""
+    L = len(links)
+    n = 2 * N + 2 * L
+    Lt = np.array([2.0 * theta, theta**2])
+    Acal = np.zeros((n, n))
+    G = np.zeros((n, L))
+    E = np.zeros((L, n))
+    D = np.zeros((n, 1))
+    for i in range(N):
+        Acal[_e(i), _e(i)] += _A
+        Acal[_e(i), :] += np.outer(_B[:, 0], U[i])
+        D[_e(i), 0] -= _B[:, 0]
+    for idx, (i, j) in enumerate(links):
+        x = _x(N, idx)
+        Acal[x, x] += _A - np.outer(Lt, _C[0])
+        G[x, idx] = -Lt
+        if j == 0:
+            D[x, 0] -= _B[:, 0]
+        else:
+            Acal[x, :] -= np.outer(_B[:, 0], U[j - 1])
+        E[idx, x] = -_B[:, 0]
+    return Acal, G, E, D
+
+
+def _lyapunov_structure(structure, N, links):
+    """``(blocks, supports)`` of :class:`SampledDataSystem` for ``structure`` (see
+    :func:`consensus_loop`)."""
+    if structure == "agent":
+        blocks = [np.r_[np.arange(2 * i, 2 * i + 2),
+                        np.concatenate([np.arange(2 * N + 2 * k, 2 * N + 2 * k + 2)
+                                        for k, (a, _) in enumerate(links) if a == i + 1])]
+                  for i in range(N)]
+        return blocks, [blocks[i - 1] for i, _ in links]
+    if structure == "full":
+        return None, None
+    raise InputError(f"unknown structure {structure!r} (valid: agent, full)")
+
+
+def link_weights(network: Network) -> dict[tuple[int, int], float]:
     """The observer links of ``network`` with their weights in the control law.
 
     Returns ``{(i, j): w}`` (1-based followers, leader 0): ``w_(i,i) = Σ_j a_ij + b_i``,
@@ -255,7 +290,7 @@ def link_weights(network):
     return weights
 
 
-def lift(system, m):
+def lift(system: SampledDataSystem, m: int) -> SampledDataSystem:
     """The system for spatial dimension ``m`` (every matrix ``⊗ I_m``, clocks shared)."""
     eye = np.eye(m)
     k = lambda M: np.kron(M, eye)  # noqa: E731
@@ -269,7 +304,8 @@ def lift(system, m):
                              f"{system.name} (m = {m})")
 
 
-def subsystem(system, states, clocks, name=None):
+def subsystem(system: SampledDataSystem, states: ArrayLike, clocks: Sequence[int],
+              name: str | None = None) -> SampledDataSystem:
     """The system restricted to ``states`` (indices of ξ) and ``clocks`` (indices of clocks).
 
     Used by :func:`cascade_components`: couplings to the removed states are dropped, which is
@@ -297,7 +333,9 @@ def subsystem(system, states, clocks, name=None):
                              name or f"{system.name}[{len(states)} states]")
 
 
-def cascade_components(system, agent_states, agent_clocks, order):
+def cascade_components(system: SampledDataSystem, agent_states: Sequence[ArrayLike],
+                       agent_clocks: Sequence[Sequence[int]], order: Sequence[Sequence[int]]
+                       ) -> list[SampledDataSystem] | None:
     """Split a block-triangular system into its diagonal blocks.
 
     Parameters
@@ -328,7 +366,8 @@ def cascade_components(system, agent_states, agent_clocks, order):
     flow = system.flow
     n = system.n
     comps = []
-    seen_x, seen_z = [], []
+    seen_x: list[NDArray[np.int_]] = []
+    seen_z: list[NDArray[np.int_]] = []
     for group in order:
         xs = np.concatenate([agent_states[a] for a in group])
         cs = [c for a in group for c in agent_clocks[a]]
@@ -346,7 +385,7 @@ def cascade_components(system, agent_states, agent_clocks, order):
     return comps
 
 
-def scc_order(network):
+def scc_order(network: Network) -> list[list[int]]:
     """The strongly connected components of ``network``'s follower graph (0-based followers,
     each sorted), in an order where every component depends only on earlier ones."""
     import networkx as nx
@@ -359,7 +398,8 @@ def scc_order(network):
     return [sorted(cond.nodes[c]["members"]) for c in nx.topological_sort(cond)]
 
 
-def consensus_components(network, system):
+def consensus_components(network: Network, system: SampledDataSystem
+                         ) -> list[SampledDataSystem] | None:
     """The strongly connected components of ``network``'s follower graph, in dependency order
     (:func:`scc_order`), as diagonal blocks of the consensus loop ``system`` (see
     :func:`cascade_components`)."""
@@ -374,9 +414,10 @@ def consensus_components(network, system):
     return cascade_components(system, agent_states, agent_clocks, order)
 
 
-def link_components(network, system):
+def link_components(network: Network, system: SampledDataSystem
+                    ) -> list[SampledDataSystem] | None:
     """A finer cascade of an acyclic network's loop: one block per observer link and one per
-    follower, each with a single clock (for :mod:`synth.lifted`).
+    follower, each with a single clock (for :mod:`synth.certify.lifted`).
 
     With every strongly connected component a single follower ``i``, the observer error of a
     link ``(i, j)``, ``j != i``, obeys ``x̃̇ = A_o x̃ - L_θ z - B u_j``: its only inputs are the

@@ -1,11 +1,11 @@
 r"""The dense form of the spectral certificate: one network LMI with a supply per link.
 
-The modal form of :mod:`synth.spectral` ties the network to the links through the size ``γ``
+The modal form of :mod:`synth.certify.spectral` ties the network to the links through the size ``γ``
 of one link's gain only, and pays the eigenvector conditioning of H.  For blocks of at most
-:data:`synth.spectral.DENSE_NETWORK_LIMIT` followers this module certifies the same split
+:data:`synth.certify.spectral.DENSE_NETWORK_LIMIT` followers this module certifies the same split
 loop — the network ``(e, φ, ζ)`` in feedback with the links ``(δ_l, z_l)``, each with its own
-clock (:mod:`synth.spectral`, "The model, rewritten") — with one LMI over the network and every
-link's sampling deviation ``z_l``, and one 4 x 4 Wirtinger LMI per link, all solved together.
+clock (:mod:`synth.certify.spectral`, "The model, rewritten") — with one LMI over the network and
+every link's sampling deviation ``z_l``, and one 4 x 4 Wirtinger LMI per link, all solved together.
 No eigenvectors enter (no κ), and each link's supply carries a *phase* term: the sampling
 deviation of a link is an integrate-and-reset of its input (``ż_l = r_l - B^T δ_l``, ``z_l = 0``
 after a sample), and such an operator is passive as well as small (for the pure integrator,
@@ -14,7 +14,7 @@ after a sample), and such an operator is passive as well as small (for the pure 
 Theorem (dense certificate)
 ---------------------------
 Number the block's links ``l = 1..L`` (receiver ``i(l)``, sender ``s(l)``, weight ``w_l``;
-:attr:`synth.splitloop.BlockData.link_list`), let ``W`` (``n x L``) hold ``w_l`` at
+:attr:`synth.certify.split.BlockData.link_list`), let ``W`` (``n x L``) hold ``w_l`` at
 ``(i(l), l)`` so that ``ẑ = W z``, and let ``x = (x_1, ..., x_n)``, ``x_i = (e_i, φ_i, ζ_i)``
 obey ``ẋ = Â x + B̂ ẑ``, ``r = C_r x`` (:func:`network_matrices`).  Suppose a symmetric ``P``
 (``6n x 6n``) and, for every link, ``ρ_l >= 1``, ``g_l``, ``b_l``, a symmetric ``P_l``
@@ -26,17 +26,17 @@ obey ``ẋ = Â x + B̂ ẑ``, ``r = C_r x`` (:func:`network_matrices`).  Suppos
    have no term: their input is exogenous to the block, ``g_l = b_l = 0``);
 2. (*links*) for every link, over ``(δ_l, z_l, r_l)``: ``He(J_δ^T P_l M_δ) + 2α J_δ^T P_l J_δ
    + τ_M² W_l M_z^T M_z - (π²/4) e^{-2ατ_M} W_l J_z^T J_z + ρ_l J_z^T J_z - g_l J_r^T J_r
-   - b_l He(J_r^T J_z) ≺ 0`` (:func:`synth.splitloop.link_matrices`; for an exogenous link the
+   - b_l He(J_r^T J_z) ≺ 0`` (:func:`synth.certify.split.link_matrices`; for an exogenous link the
    same matrix without its ``r`` row and column);
 3. ``P ≻ 0`` and every ``P_l ≻ 0``.
 
 Then the block is exponentially stable with rate α for every independent sampling of its
 links with intervals at most ``τ_M``, and strictly so (what the cascade of
-:func:`synth.sampled.cascade_components` needs for the exogenous inputs).
+:func:`synth.certify.loop.cascade_components` needs for the exogenous inputs).
 
 *Proof.* Let ``V_l = δ_l^T P_l δ_l + W_l`` times the Wirtinger functional of ``z_l`` (as in
-condition 1 of :mod:`synth.spectral`; non-negative, zero after a sample of link l, and it
-does not increase at a sample).  Condition 2 is condition 1 of :mod:`synth.spectral` with
+condition 1 of :mod:`synth.certify.spectral`; non-negative, zero after a sample of link l, and it
+does not increase at a sample).  Condition 2 is condition 1 of :mod:`synth.certify.spectral` with
 the supply ``s_l = g_l r_l² + 2 b_l r_l z_l - ρ_l z_l²``: between the samples of link l,
 ``V̇_l + 2αV_l <= s_l(r_{s(l)}, z_l)``.  Condition 1 is, as a quadratic form in ``(x, z)``,
 ``V̇_N + 2αV_N + Σ_l s_l(r_{s(l)}, z_l) < 0`` for ``V_N = x^T P x``, since ``r_{s(l)} =
@@ -55,16 +55,21 @@ without the phase terms (``b_l = 0``) the first stays below 0.040 s.  The price:
 instead of a 7n-row one per step of a gain bisection.
 """
 
+from __future__ import annotations
+
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import NDArray
 
-from .certify import negative_definite, positive_definite
-from .splitloop import (
+from .checks import negative_definite, positive_definite
+from .split import (
     MODE_MARGIN,
     BlockCertificate,
+    BlockData,
     _bisect,
     _finish,
     _gains_check,
@@ -76,6 +81,9 @@ from .splitloop import (
     link_scale,
     mode_matrices,
 )
+
+if TYPE_CHECKING:
+    from ..progress import Progress
 
 __all__ = ["DenseCertificate", "network_matrices", "network_lmi", "link_lmi", "solve_dense",
            "certify_block_dense", "verify_dense", "dense_max_tau", "dense_decay_rate"]
@@ -105,10 +113,12 @@ class DenseCertificate:
     link_W: np.ndarray = field(repr=False)   # shape (L,)
 
 
-def network_matrices(block, theta, lam, cbar):
+def network_matrices(block: BlockData, theta: float, lam: float, cbar: float
+                     ) -> tuple[NDArray[np.floating[Any]], NDArray[np.floating[Any]],
+                                NDArray[np.floating[Any]], NDArray[np.float64], NDArray[np.int_]]:
     """``(Â, B̂, C_r, W, senders)`` of the block's network in real coordinates.
 
-    ``Â = I ⊗ F_0 + H ⊗ F_1`` (the mode matrix of :func:`synth.splitloop.mode_matrices` is
+    ``Â = I ⊗ F_0 + H ⊗ F_1`` (the mode matrix of :func:`synth.certify.split.mode_matrices` is
     ``F_0 + μ F_1``), ``B̂ = I ⊗ B_z``, ``C_r = I ⊗ c_r``; ``W`` (``n x L``) the link weights
     by receiver; ``senders[l]`` the block position of link l's sender, -1 when exogenous.
     """
@@ -127,7 +137,8 @@ def network_matrices(block, theta, lam, cbar):
     return Ahat, Bhat, Chat, W, senders
 
 
-def network_lmi(block, theta, lam, cbar, alpha, cert):
+def network_lmi(block: BlockData, theta: float, lam: float, cbar: float, alpha: float,
+                cert: DenseCertificate) -> NDArray[np.float64]:
     """Condition 1 (numpy): the ``(6n + L)``-row network matrix."""
     Ahat, Bhat, Chat, W, senders = network_matrices(block, theta, lam, cbar)
     n6, L = Ahat.shape[0], W.shape[1]
@@ -148,9 +159,10 @@ def network_lmi(block, theta, lam, cbar, alpha, cert):
     return M
 
 
-def link_lmi(theta, lam, tau_M, alpha, cert, k, exogenous):
+def link_lmi(theta: float, lam: float, tau_M: float, alpha: float, cert: DenseCertificate,
+             k: int, exogenous: bool) -> NDArray[np.float64]:
     """Condition 2 for link k (numpy): 4 x 4 over ``(δ, z, r)``, 3 x 3 over ``(δ, z)`` for an
-    exogenous link (:func:`synth.splitloop._link_lmi` with the link's supply)."""
+    exogenous link (:func:`synth.certify.split._link_lmi` with the link's supply)."""
     X = _link_lmi(theta, lam, tau_M, alpha, cert.link_P[k], cert.link_W[k], cert.g[k],
                   rho=cert.rho[k], beta=cert.b[k])
     return X[:3, :3] if exogenous else X
@@ -158,7 +170,7 @@ def link_lmi(theta, lam, tau_M, alpha, cert, k, exogenous):
 
 def _network_scale(block, theta, lam, cbar, alpha, cert):
     """``Σ_t Π ||factor||_F`` of the products :func:`network_lmi` assembles (the ``scale`` of
-    :func:`synth.certify.rounding_bound`)."""
+    :func:`synth.certify.checks.rounding_bound`)."""
     Ahat, Bhat, Chat, W, senders = network_matrices(block, theta, lam, cbar)
     fro = np.linalg.norm
     normP = float(fro(cert.P))
@@ -168,21 +180,22 @@ def _network_scale(block, theta, lam, cbar, alpha, cert):
             + float(fro(cert.rho)))
 
 
-def verify_dense(block, theta, lam, cbar, cert):
+def verify_dense(block: BlockData, theta: float, lam: float, cbar: float,
+                 cert: BlockCertificate) -> tuple[bool, dict[str, Any]]:
     """Re-check conditions 1–3 of a dense block certificate from its numbers alone.
 
-    Every strict condition is checked with the margin of :func:`synth.certify.negative_definite`
-    (relative to the matrix's norm, tolerance ``max(VERIFY_TOLERANCE, rounding bound)``):
-    condition 3 (``P ≻ 0``, every ``P_l ≻ 0``), condition 1 (the network LMI ``≺ 0``),
-    condition 2 (every link LMI ``≺ 0``); the scalars ``ρ_l > 0`` and ``W_l >= 0`` are decided
-    exactly.
+    Every strict condition is checked with the margin of
+    :func:`synth.certify.checks.negative_definite` (relative to the matrix's norm, tolerance
+    ``max(VERIFY_TOLERANCE, rounding bound)``): condition 3 (``P ≻ 0``, every ``P_l ≻ 0``),
+    condition 1 (the network LMI ``≺ 0``), condition 2 (every link LMI ``≺ 0``); the scalars
+    ``ρ_l > 0`` and ``W_l >= 0`` are decided exactly.
 
-    Returns ``(ok, checks)`` as :func:`synth.spectral.verify_block`: ``network`` (margin of
+    Returns ``(ok, checks)`` as :func:`synth.certify.spectral.verify_block`: ``network`` (margin of
     condition 1), ``links`` (how many link LMIs were checked), ``link`` (their smallest
     margin), ``margin``, ``failed`` and, when not verified, ``outcome``
-    (:class:`synth.certify.CertificateStatus`).
+    (:class:`synth.certify.outcome.CertificateStatus`).
     """
-    checks = {"failed": None, "form": "dense"}
+    checks: dict[str, Any] = {"failed": None, "form": "dense"}
     d = cert.network
     L = len(block.link_list)
     n6 = 6 * block.H.shape[0]
@@ -227,7 +240,8 @@ def verify_dense(block, theta, lam, cbar, cert):
     return True, checks
 
 
-def solve_dense(block, theta, lam, cbar, tau_M, alpha=0.0, phase=True):
+def solve_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
+                alpha: float = 0.0, phase: bool = True) -> DenseCertificate | None:
     """Conditions 1–2 for one block, solved together (cvxpy + Clarabel): a
     :class:`DenseCertificate` or None.  ``phase=False`` fixes every ``b_l = 0`` (the
     gain-only supplies, to measure what the phase terms buy).
@@ -248,7 +262,7 @@ def solve_dense(block, theta, lam, cbar, tau_M, alpha=0.0, phase=True):
     P = cp.Variable((n6, n6), symmetric=True)
     rho, g = cp.Variable(L), cp.Variable(L)
     inner = [k for k in range(L) if senders[k] >= 0]
-    b = cp.Variable(L) if phase else np.zeros(L)
+    b: Any = cp.Variable(L) if phase else np.zeros(L)
     G, Y = np.zeros((n6, n6)), P @ (Bhat @ W)
     for k in inner:  # Σ_l g_l C_s^T C_s and Σ_l b_l C_s^T e_l^T
         row = Chat[senders[k]]
@@ -267,7 +281,8 @@ def solve_dense(block, theta, lam, cbar, tau_M, alpha=0.0, phase=True):
             cons.append(b[exogenous] == 0)
     Mx = link_matrices(theta, lam)[0]
     pen = (math.pi**2 / 4) * math.exp(-2 * alpha * tau_M)
-    Ps, Ws = [], []
+    Ps: list[Any] = []
+    Ws: list[Any] = []
     for k in range(L):
         Pl, Wl = cp.Variable((2, 2), symmetric=True), cp.Variable(nonneg=True)
         X = _link_lmi_expr(Pl, Wl, Mx, tau_M**2, pen, 2 * alpha, rho[k], g[k], b[k])
@@ -291,7 +306,8 @@ def solve_dense(block, theta, lam, cbar, tau_M, alpha=0.0, phase=True):
                             np.array([max(float(w.value), 0.0) for w in Ws]))
 
 
-def certify_block_dense(block, theta, lam, cbar, tau_M, alpha=0.0, phase=True):
+def certify_block_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
+                        alpha: float = 0.0, phase: bool = True) -> BlockCertificate:
     """Certify a block with conditions 1–3 (no eigendecomposition; small blocks);
     ``phase`` as in :func:`solve_dense`."""
     _gains_check(theta, lam, cbar)
@@ -332,7 +348,9 @@ def _verdicts(best, attempt, name, unit, progress):
     return ok
 
 
-def dense_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=DENSE_REL_TOL, progress=None):
+def dense_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha: float = 0.0,
+                  rel_tol: float = DENSE_REL_TOL, progress: Progress | None = None
+                  ) -> tuple[float | None, BlockCertificate | None]:
     """The largest certified ``τ_M`` of a block with the dense form: ``(tau, cert)`` or
     ``(None, None)``.
 
@@ -345,7 +363,7 @@ def dense_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=DENSE_REL_TOL, pro
     h = _upper_tau(block, theta, lam, cbar)
     if not math.isfinite(h):
         h = 64.0 / theta
-    best = {}
+    best: dict[float, BlockCertificate] = {}
     ok = _verdicts(best, lambda tau: certify_block_dense(block, theta, lam, cbar, tau, alpha),
                    "tau_M", "s", progress)
     tau = h / 2
@@ -365,10 +383,13 @@ def dense_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=DENSE_REL_TOL, pro
     return (lo, best[lo]) if lo > 0 else (None, None)
 
 
-def dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, progress=None):
+def dense_decay_rate(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
+                     rel_tol: float = 2e-2, lower: float | None = None,
+                     progress: Progress | None = None
+                     ) -> tuple[float | None, BlockCertificate | None]:
     """The largest certified decay rate of a block at ``τ_M`` with the dense form;
     ``(None, None)`` if not even α = 0 is certified."""
-    best = {}
+    best: dict[float, BlockCertificate] = {}
     ok = _verdicts(best, lambda a: certify_block_dense(block, theta, lam, cbar, tau_M, a),
                    "alpha", "1/s", progress)
     lo = 0.0

@@ -1,15 +1,15 @@
 r"""The consensus loop split into a network and identical links: what both scalable
 certificates build on.
 
-:mod:`synth.spectral` ("The model, rewritten") splits each observer error of the loop
+:mod:`synth.certify.spectral` ("The model, rewritten") splits each observer error of the loop
 (2.17)–(2.19) into the response to its sender's input and a sampling deviation,
 ``ε_l = φ_{s(l)} + δ_l``: a continuous-time **network** ``(e, φ, ζ)`` (6 states per follower,
 every matrix ``I ⊗ X + H ⊗ Y``; one mode per eigenvalue μ of H, :func:`mode_matrices`) in
 feedback with identical **links** ``(δ_l, z_l)``, each with its own clock
 (:func:`link_matrices`).  This module holds that model and what is shared by the modal
-certificate (:mod:`synth.spectral`) and the dense one (:mod:`synth.dense`):
+certificate (:mod:`synth.certify.spectral`) and the dense one (:mod:`synth.certify.dense`):
 
-* the link's Wirtinger LMI (condition 1 of :mod:`synth.spectral`; :func:`certify_link`,
+* the link's Wirtinger LMI (condition 1 of :mod:`synth.certify.spectral`; :func:`certify_link`,
   :func:`verify_link`, and its matrix :func:`_link_lmi` with a general supply);
 * a strongly connected block's data (:func:`block_data`) and the certificate record
   (:class:`BlockCertificate`);
@@ -20,19 +20,22 @@ certificate (:mod:`synth.spectral`) and the dense one (:mod:`synth.dense`):
   certificates.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from .certify import (
-    VERIFY_TOLERANCE,
-    CertificateStatus,
-    negative_definite,
-    positive_definite,
-    verdict,
-)
-from .exceptions import InputError
+from ..exceptions import InputError
+from .checks import VERIFY_TOLERANCE, Check, negative_definite, positive_definite, verdict
+from .outcome import CertificateStatus
+
+if TYPE_CHECKING:
+    from ..graph import Network
 
 __all__ = ["LinkCertificate", "BlockData", "BlockCertificate", "link_matrices", "certify_link",
            "verify_link", "mode_matrices", "block_data", "periodic_limit",
@@ -41,8 +44,8 @@ __all__ = ["LinkCertificate", "BlockData", "BlockCertificate", "link_matrices", 
 
 
 #: Strictness imposed in the solver on each mode LMI (relative to the supply's unit weight).
-#: The re-verification demands :data:`synth.certify.VERIFY_TOLERANCE` (or the rounding bound)
-#: of every strict condition, relative to its norm (:func:`synth.certify.negative_definite`).
+#: The re-verification demands :data:`synth.certify.checks.VERIFY_TOLERANCE` (or the rounding bound)
+#: of every strict condition, relative to its norm (:func:`synth.certify.checks.negative_definite`).
 MODE_MARGIN = 1e-7
 #: Solver normalisation and strictness of the link LMI: ``P ⪰ _LINK_P_FLOOR I`` (the link
 #: LMI is homogeneous in ``(P, W_z)`` only up to the supply's unit weight on ``z²``, so this is
@@ -94,7 +97,8 @@ def _solved(prob, var):
     return prob.status == "optimal" and var.value is not None
 
 
-def link_matrices(theta, lam):
+def link_matrices(theta: float, lam: float
+                  ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """The link subsystem ``(δ, z)`` with input ``r`` and output ``z`` (condition 1).
 
     Returns ``(M_ξ, M_z, C_y)`` over ``[δ; z; r]``: ``δ̇ = A_o δ - L_θ z = M_ξ [δ; z; r]``,
@@ -116,7 +120,7 @@ def link_matrices(theta, lam):
 
 def _link_lmi(theta, lam, tau_M, alpha, P, Wz, gamma2, rho=1.0, beta=0.0):
     """The link LMI matrix (4 x 4) from its variables (numpy; the definition of condition 1,
-    with the supply ``γ² r² - z²``; the dense form of :mod:`synth.dense` uses the general
+    with the supply ``γ² r² - z²``; the dense form of :mod:`synth.certify.dense` uses the general
     supply ``γ² r² + 2β r z - ρ z²``)."""
     Mx, Mz, Cy = link_matrices(theta, lam)
     Jx, Jz, Jv = np.eye(4)[:2], np.eye(4)[2:3], np.eye(4)[3:4]
@@ -137,10 +141,10 @@ class LinkCertificate:
     gamma: float
     P: np.ndarray = field(repr=False)
     Wz: float = 0.0
-    margin: float = 0.0
+    margin: float | None = 0.0
 
 
-_LINK_PROBLEM = {}
+_LINK_PROBLEM: dict[str, Any] = {}
 
 
 def _link_lmi_expr(P, Wz, Mx, tau2, pen, two_alpha, rho, g2, beta):
@@ -175,7 +179,8 @@ def _link_problem():
     return _LINK_PROBLEM["p"]
 
 
-def certify_link(theta, lam, tau_M, alpha=0.0):
+def certify_link(theta: float, lam: float, tau_M: float, alpha: float = 0.0
+                 ) -> LinkCertificate | None:
     """The smallest link gain γ certified at ``(τ_M, α)`` (condition 1), verified in numpy.
 
     Returns
@@ -199,9 +204,10 @@ def certify_link(theta, lam, tau_M, alpha=0.0):
     return cert if ok else None
 
 
-def link_scale(theta, lam, tau_M, alpha, P, Wz, gamma2, rho=1.0, beta=0.0):
+def link_scale(theta: float, lam: float, tau_M: float, alpha: float, P: ArrayLike, Wz: float,
+               gamma2: float, rho: float = 1.0, beta: float = 0.0) -> float:
     """``Σ_t Π ||factor||_F`` of the products :func:`_link_lmi` assembles (the ``scale`` of
-    :func:`synth.certify.rounding_bound`)."""
+    :func:`synth.certify.checks.rounding_bound`)."""
     Mx, Mz, _ = link_matrices(theta, lam)
     normP = float(np.linalg.norm(P))
     return (2 * normP * (float(np.linalg.norm(Mx)) + alpha) + abs(Wz) * (
@@ -209,10 +215,10 @@ def link_scale(theta, lam, tau_M, alpha, P, Wz, gamma2, rho=1.0, beta=0.0):
         + 2 * abs(beta))
 
 
-def link_checks(cert):
-    """The strict conditions of a link certificate (condition 1 of :mod:`synth.spectral`),
+def link_checks(cert: LinkCertificate) -> list[Check]:
+    """The strict conditions of a link certificate (condition 1 of :mod:`synth.certify.spectral`),
     re-assembled from its numbers: ``P ≻ 0`` and the link LMI ``≺ 0``, each with the margin of
-    :func:`synth.certify.negative_definite`; ``W_z >= 0`` and ``γ > 0`` are scalars, decided
+    :func:`synth.certify.checks.negative_definite`; ``W_z >= 0`` and ``γ > 0`` are scalars, decided
     exactly (a failing one gives a refuted check)."""
     P = np.asarray(cert.P, dtype=float)
     if not (P.shape == (2, 2) and np.all(np.isfinite(P)) and np.isfinite(cert.Wz)
@@ -227,7 +233,7 @@ def link_checks(cert):
                                                         cert.gamma**2))]
 
 
-def verify_link(cert):
+def verify_link(cert: LinkCertificate) -> tuple[bool, float | None]:
     """Re-assemble condition 1 from the certificate's numbers (:func:`link_checks`);
     ``(ok, margin)``, the margin being the link LMI's relative margin (None when the data are
     malformed or P is not positive definite)."""
@@ -239,7 +245,9 @@ def verify_link(cert):
 
 
 # ------------------------------------------------------------------------------- a mode
-def mode_matrices(mu, theta, lam, cbar):
+def mode_matrices(mu: complex, theta: float, lam: float, cbar: float
+                  ) -> tuple[NDArray[np.complex128], NDArray[np.complex128],
+                             NDArray[np.complex128]]:
     """``(Â, B̂, C_r)`` of the mode ``μ`` (condition 2): ``ẋ = Â x + B̂ ẑ``, ``r = C_r x``.
 
     ``x = (e, φ, ζ)``: ``ė = A e + B u``, ``φ̇ = A_o φ - B u``, ``ζ̇ = A_o ζ - L_θ ẑ``,
@@ -271,24 +279,25 @@ class BlockData:
     H: np.ndarray
     #: ``(receiver, sender, w)`` per observer link of the block's followers, block positions
     #: (0-based), sender -1 for the leader and for followers of earlier blocks (their inputs
-    #: are exogenous to the block); the dense form (:mod:`synth.dense`) needs them one by one.
-    link_list: tuple = ()
+    #: are exogenous to the block); the dense form (:mod:`synth.certify.dense`) needs them one by
+    #: one.
+    link_list: tuple[tuple[int, int, float], ...] = ()
 
     @property
-    def c(self):
+    def c(self) -> NDArray[np.float64]:
         """``c_i = Σ_{l ∈ in(i)} |w_l| = 2 H_ii`` (see :func:`block_data`)."""
         return 2 * np.diag(self.H)
 
     @property
-    def d(self):
+    def d(self) -> NDArray[np.float64]:
         """``d_j = H_jj + Σ_{i in block} a_ij = 2 H_jj - Σ_i H_ij`` (see :func:`block_data`)."""
         return 2 * np.diag(self.H) - self.H.sum(axis=0)
 
     @property
-    def links(self):
+    def links(self) -> int:
         return len(self.link_list)
 
-    def signature(self):
+    def signature(self) -> str:
         import hashlib
 
         h = hashlib.sha256()
@@ -297,7 +306,7 @@ class BlockData:
         return h.hexdigest()
 
 
-def block_data(network, nodes):
+def block_data(network: Network, nodes: Iterable[int]) -> BlockData:
     """The block's ``H`` (its rows and columns of the network's H) and its link weights.
 
     ``c_i = Σ_{l ∈ in(i)} |w_l| = 2 H_ii`` (every link of a block follower counts, including
@@ -340,23 +349,25 @@ class BlockCertificate:
     tau_M: float
     alpha: float
     link: LinkCertificate | None = None
-    modes: list = field(default_factory=list, repr=False)
+    modes: list[tuple[complex, NDArray[np.complex128]]] = field(default_factory=list, repr=False)
     kappa: float | None = None
     residual: float | None = None
     g2: float | None = None
     margin: float | None = None
-    checks: dict = field(default_factory=dict)
+    checks: dict[str, Any] = field(default_factory=dict)
     seconds: float = 0.0
     form: str = "modal"
-    network: tuple | None = field(default=None, repr=False)
-    #: :class:`synth.certify.CertificateStatus` of the verdict (``status`` is its report text).
+    #: The dense form's variables (a :class:`synth.certify.dense.DenseCertificate`), or None.
+    network: Any = field(default=None, repr=False)
+    #: :class:`synth.certify.outcome.CertificateStatus` of the verdict (``status`` is its report
+    #: text).
     outcome: CertificateStatus = CertificateStatus.NOT_CERTIFIED
 
 
 def checks_outcome(check_list):
-    """``(outcome, margin, failed)`` of a list of :class:`synth.certify.Check`: the verdict of
-    :func:`synth.certify.verdict`, its smallest margin and the first refuted (else undecided)
-    condition's description, None when all passed."""
+    """``(outcome, margin, failed)`` of a list of :class:`synth.certify.checks.Check`: the verdict
+    of :func:`synth.certify.checks.verdict`, its smallest margin and the first refuted (else
+    undecided) condition's description, None when all passed."""
     out = verdict(check_list)
     return out.outcome, out.margin, (out.detail or None)
 
@@ -420,11 +431,11 @@ def _synchronous_flows(block, theta, lam, cbar):
     return flows
 
 
-def continuous_abscissa(block, theta, lam, cbar):
+def continuous_abscissa(block: BlockData, theta: float, lam: float, cbar: float) -> float:
     """The spectral abscissa (largest real part of an eigenvalue) of the block's loop under
     continuous measurement (``τ_M -> 0``: ``ẑ ≡ 0``), from the modes of :func:`periodic_limit`
     with their reset state removed.  Negative exactly when continuous-time consensus holds;
-    :func:`synth.netcert.tune` uses it to move towards stabilising gains."""
+    :func:`synth.certify.tune.tune` uses it to move towards stabilising gains."""
     return _abscissa(_synchronous_flows(block, theta, lam, cbar))
 
 
@@ -432,7 +443,8 @@ def _abscissa(flows):
     return float(max(np.linalg.eigvals(M[:-1, :-1]).real.max() for M in flows))
 
 
-def periodic_limit(block, theta, lam, cbar, hmax=2.0, steps=400):
+def periodic_limit(block: BlockData, theta: float, lam: float, cbar: float, hmax: float = 2.0,
+                   steps: int = 400) -> float:
     """First period ``h`` (on a grid of ``steps`` values up to ``hmax``) at which synchronous
     periodic sampling of every link is no longer stable; ``inf`` if none.
 
@@ -450,7 +462,8 @@ def periodic_limit(block, theta, lam, cbar, hmax=2.0, steps=400):
     return first_unstable_period(block, theta, lam, cbar, np.linspace(hmax / steps, hmax, steps))
 
 
-def first_unstable_period(block, theta, lam, cbar, periods):
+def first_unstable_period(block: BlockData, theta: float, lam: float, cbar: float,
+                          periods: Iterable[float]) -> float:
     """The first of ``periods`` (in the order given) at which synchronous periodic sampling of
     the block's links is unstable (the monodromy of :func:`periodic_limit`'s reduction has an
     eigenvalue of modulus >= 1); ``inf`` if none.  Each answer is exact for its period, so an
@@ -458,7 +471,8 @@ def first_unstable_period(block, theta, lam, cbar, periods):
     return _first_unstable(_synchronous_flows(block, theta, lam, cbar), periods)
 
 
-def synchronous_screen(block, theta, lam, cbar, periods):
+def synchronous_screen(block: BlockData, theta: float, lam: float, cbar: float,
+                       periods: Iterable[float]) -> tuple[float, float]:
     """``(continuous_abscissa, first_unstable_period)`` of the block from one synchronous
     reduction (one eigendecomposition of H instead of two)."""
     flows = _synchronous_flows(block, theta, lam, cbar)

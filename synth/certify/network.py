@@ -1,18 +1,18 @@
 """Certificates and gain tuning for the consensus loop of a network (``synth certify/tune``).
 
 :func:`certify_network` builds the loop (2.17)–(2.19) for given gains
-(:func:`synth.sampled.consensus_loop`), splits it along the strongly connected components of
-the follower graph when it is block-triangular (:func:`synth.sampled.consensus_components`; a
+(:func:`synth.certify.loop.consensus_loop`), splits it along the strongly connected components of
+the follower graph when it is block-triangular (:func:`synth.certify.loop.consensus_components`; a
 directed acyclic graph such as Figure 2.3 splits into one small block per follower), and
 certifies every block with a method of :mod:`synth.certify` (one monolithic LMI over the block's
-states and clocks) or with the scalable certificate of :mod:`synth.spectral` (one link LMI and
-one small LMI per eigenvalue of the block's H; it never forms the loop's matrices).  ``auto``
+states and clocks) or with the scalable certificate of :mod:`synth.certify.spectral` (one link LMI
+and one small LMI per eigenvalue of the block's H; it never forms the loop's matrices).  ``auto``
 chooses by size (:func:`_blocks`) and the report names the method of every block: the
 monolithic LMI with a full Lyapunov matrix is tight on small blocks (it certifies τ_M =
 0.041 s on the cyclic 5-follower block of a 10-follower random digraph whose periodic limit is
 0.074 s), but one solve of it costs 6-17 s there and it cannot reach fleets; the spectral
-certificate's dense form (:mod:`synth.dense`) reaches 0.0404 s on that block with one solve of
-about 1 s per step.  The whole
+certificate's dense form (:mod:`synth.certify.dense`) reaches 0.0404 s on that block with one solve
+of about 1 s per step.  The whole
 loop is certified when every block is; its certified decay rate is the smallest block rate
 (any smaller rate holds for the cascade) and its largest certified ``τ_M`` the smallest block
 value.  The ultimate bound for a bounded leader input is certified on the whole loop.  A
@@ -20,17 +20,7 @@ value.  The ultimate bound for a bounded leader input is certified on the whole 
 re-verifies it from them alone: the decomposition (exact zero couplings) and every block's
 strict conditions with their stated margins.
 
-:func:`tune` searches (θ, λ, c̄) for the largest certified decay rate: a pattern search in
-``(log θ, log(λ/θ), log c̄)`` from ``θ = 1.3/τ_M``, ``λ = 0.1 θ``, ``c̄ = 1`` with steps that halve
-when no neighbour improves, within a budget of candidates and an optional time limit.  Every
-candidate is first screened in milliseconds (:func:`screen`: the continuous-time loop must be
-Hurwitz and synchronous periodic sampling stable at the periods up to ``τ_M``, both exact
-necessary conditions); while no candidate is certified, the search climbs towards gains that
-pass the screen (:func:`_surrogate`).  A candidate that passes is first asked only whether it
-beats the best rate so far (one LMI per block at
-``α = (1 + IMPROVEMENT) · best``; the first block that fails ends the question); only a
-candidate that beats it is scored by a bisection (to 10 %) started from the best rate.  The
-winner is certified again, from scratch, by :func:`certify_network`.
+The gain search built on it is :func:`synth.certify.tune.tune`.
 
 Identical blocks
 ----------------
@@ -41,32 +31,36 @@ of their matrices, so only exactly equal data share a certificate); on Figure 2.
 blocks stand for 10 followers.
 """
 
+
+from __future__ import annotations
+
 import dataclasses
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from .certify import (
-    CertificateStatus,
-    Verification,
-    certify,
-    decay_rate,
-    max_tau_M,
-    ultimate_bound,
-    verify_values,
-)
-from .exceptions import CertificateError, InputError
-from .sampled import consensus_components, consensus_loop, link_weights, scc_order
-from .spectral import SPECTRAL_LIMIT
+from ..exceptions import InputError
+from .checks import Verification
+from .loop import SampledDataSystem, consensus_components, consensus_loop, link_weights, scc_order
+from .outcome import Certificate, CertificateStatus
+from .search import certify, decay_rate, max_tau_M, ultimate_bound
+from .split import SPECTRAL_LIMIT, BlockCertificate, BlockData
+from .verify import verify_values
+
+if TYPE_CHECKING:
+    from ..formation import FormationSpec
+    from ..graph import Network
+    from ..progress import Progress
 
 __all__ = ["NetworkCertificate", "certify_network", "certify_network_lifted", "verify_network",
-           "TuneResult", "tune",
-           "FULL_LIMIT", "IMPROVEMENT", "NETWORK_METHODS", "check_size", "loop_size"]
+           "FULL_LIMIT", "NETWORK_METHODS", "check_size", "loop_size"]
+
 
 #: Methods for a network: the monolithic LMIs of :mod:`synth.certify` (``clock`` handles one
-#: clock only), the scalable certificate of :mod:`synth.spectral`, and ``auto``.
+#: clock only), the scalable certificate of :mod:`synth.certify.spectral`, and ``auto``.
 NETWORK_METHODS = ("jensen", "wirtinger", "looped", "spectral", "auto")
 #: ``auto`` builds the whole loop (dense) only up to this many states (a 600-state loop's
 #: dense matrices take about 10 MB); beyond, every block is certified by ``spectral``.
@@ -75,7 +69,7 @@ DENSE_LOOP_LIMIT = 600
 #: with ``spectral`` beyond: the largest block of the default example has 10 states (the
 #: monolithic LMI is the tighter one there), the cyclic block of a 10-follower random digraph
 #: 48 to 70 states (one monolithic solve 7 to 39 s with a full Lyapunov matrix, and the
-#: per-follower structure infeasible; see :mod:`synth.spectral`).
+#: per-follower structure infeasible; see :mod:`synth.certify.spectral`).
 AUTO_BLOCK_LIMIT = 40
 #: Largest LMI (rows) of one block a monolithic method accepts: 207 rows took 98 s.
 MONOLITHIC_LIMIT = 300
@@ -84,18 +78,15 @@ DENSE_BYTES_LIMIT = 2 * 10**9
 
 #: Blocks with at most this many states are retried with an unstructured Lyapunov matrix when
 #: the per-follower structure fails (on cyclic blocks it is often infeasible even for the
-#: continuous-time loop, see :mod:`synth.spectral`).  One solve with a full matrix took 6-17 s
-#: for 48 states and 39 s for 70 (Clarabel factors the dense PSD block of its KKT system); the
-#: 10-follower random digraphs of the scaling benchmark have blocks of up to 88 states.
+#: continuous-time loop, see :mod:`synth.certify.spectral`).  One solve with a full matrix took
+#: 6-17 s for 48 states and 39 s for 70 (Clarabel factors the dense PSD block of its KKT
+#: system); the 10-follower random digraphs of the scaling benchmark have blocks of up to 88 states.
 FULL_LIMIT = 120
-#: A tuning candidate replaces the best one only when it certifies a rate this much larger
-#: (relative): below the 10 % resolution of the scoring bisection a "gain" is noise.
-IMPROVEMENT = 0.02
 
 
 def _signature(system):
     """Bytes identifying a block's LMI data exactly (equal signatures: equal certificates):
-    :meth:`synth.sampled.SampledDataSystem.signature`."""
+    :meth:`synth.certify.loop.SampledDataSystem.signature`."""
     return system.signature()
 
 
@@ -127,13 +118,13 @@ class NetworkCertificate:
 
     certified: bool
     method: str
-    gains: dict
+    gains: dict[str, float]
     tau_M: float
     tau_m: float
     margin: float | None
     solve_seconds: float
     decomposed: bool
-    components: list = field(default_factory=list)
+    components: list[dict[str, Any]] = field(default_factory=list)
     decay_rate: float | None = None
     tau_M_max: float | None = None
     ultimate_bound: float | None = None
@@ -141,24 +132,26 @@ class NetworkCertificate:
     status: str = ""
     cascade_depth: int = 1
     formation: str | None = None
-    bracket: dict | None = None
-    #: :class:`synth.certify.CertificateStatus` of the verdict (``status`` is its report text):
-    #: the first uncertified block's, derived from ``certified`` when not given.
+    bracket: dict[str, Any] | None = None
+    #: :class:`synth.certify.outcome.CertificateStatus` of the verdict (``status`` is its report
+    #: text): the first uncertified block's, derived from ``certified`` when not given.
     outcome: CertificateStatus | None = None
     #: Per component (the order of ``components``): the block's certificate object
-    #: (:class:`synth.certify.Certificate` or :class:`synth.splitloop.BlockCertificate`), what
-    #: :func:`verify_network` re-verifies; not written to JSON.
-    certificates: list = field(default_factory=list, repr=False)
+    #: (:class:`synth.certify.outcome.Certificate` or
+    #: :class:`synth.certify.split.BlockCertificate`), what :func:`verify_network` re-verifies; not
+    #: written to JSON.
+    certificates: list[Certificate | BlockCertificate] = field(default_factory=list,
+                                                               repr=False)
     #: The ``method`` and ``structure`` arguments the certificate was computed with (to rebuild
     #: its blocks).
-    request: dict = field(default_factory=dict, repr=False)
+    request: dict[str, Any] = field(default_factory=dict, repr=False)
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.outcome is None:
             self.outcome = (CertificateStatus.CERTIFIED if self.certified
                             else CertificateStatus.NOT_CERTIFIED)
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         d = {"certified": self.certified, "method": self.method, "gains": dict(self.gains),
              "tau_M": self.tau_M, "tau_m": self.tau_m, "margin": self.margin,
              "solve_seconds": self.solve_seconds, "decomposed": self.decomposed,
@@ -184,7 +177,7 @@ def _pieces(network, theta, lam, cbar, structure, decompose):
     return system, (comps if comps else [system]), bool(comps and len(comps) > 1)
 
 
-def loop_size(network):
+def loop_size(network: Network) -> tuple[int, int]:
     """``(n, p)``: states ξ and clocks of the whole loop (2.17)–(2.19), from the graph alone."""
     links = len(link_weights(network))
     return 2 * network.N + 2 * links, links
@@ -198,12 +191,12 @@ def _block_sizes(network, order):
     return [(len(g), int(sum(links_of[v] for v in g))) for g in order]
 
 
-def check_size(network, method, decompose=True):
+def check_size(network: Network, method: str, decompose: bool = True) -> None:
     """Refuse, before anything is allocated, a graph too large for ``method``.
 
     Monolithic methods: the largest block's LMI (``2N_b + 3L_b`` rows) may have at most
     :data:`MONOLITHIC_LIMIT` rows, and the dense loop at most :data:`DENSE_BYTES_LIMIT` bytes.
-    ``spectral``: a block may have at most :data:`synth.spectral.SPECTRAL_LIMIT` followers.
+    ``spectral``: a block may have at most :data:`synth.certify.spectral.SPECTRAL_LIMIT` followers.
 
     Raises
     ------
@@ -237,8 +230,8 @@ class _Block:
 
     name: str
     method: str
-    system: object = None       # SampledDataSystem (monolithic methods)
-    data: object = None         # synth.spectral.BlockData (spectral)
+    system: SampledDataSystem | None = None   # monolithic methods
+    data: BlockData | None = None              # spectral
 
     def signature(self):
         if self.method == "spectral":
@@ -345,9 +338,13 @@ def _method_label(method, blocks):
     return f"auto ({counts})"
 
 
-def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirtinger",
-                    decay=False, max_tau=False, delta0=None, structure="agent",
-                    decompose=True, progress=None, formation=None):
+
+def certify_network(network: Network, theta: float, lam: float, cbar: float, tau_M: float,
+                    tau_m: float = 0.0, method: str = "wirtinger", decay: bool = False,
+                    max_tau: bool = False, delta0: float | None = None,
+                    structure: str = "agent", decompose: bool = True,
+                    progress: Progress | None = None,
+                    formation: FormationSpec | None = None) -> NetworkCertificate:
     """Certify the consensus loop of ``network`` with gains (θ, λ, c̄) for intervals <= τ_M.
 
     Parameters
@@ -357,7 +354,7 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
     tau_M, tau_m : float
     method : {"jensen", "wirtinger", "looped", "spectral", "auto"}
         A monolithic LMI of :mod:`synth.certify` per block, the scalable certificate of
-        :mod:`synth.spectral`, or ``auto`` (by size: see :func:`_blocks`; the report names
+        :mod:`synth.certify.spectral`, or ``auto`` (by size: see :func:`_blocks`; the report names
         the method of every block).
     decay : bool
         Also compute the largest certified decay rate (bisection).
@@ -366,9 +363,9 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
     delta0 : float, optional
         Leader-input bound: also certify an ultimate bound on ``Σ ||e_i||`` (with a
         monolithic method on the whole loop, or, when a block is ``spectral``, with
-        :func:`synth.spectral.ultimate_bound` on the whole network).
+        :func:`synth.certify.spectral.ultimate_bound` on the whole network).
     structure : {"agent", "full"}
-        Structure of the Lyapunov matrix (see :func:`synth.sampled.consensus_loop`).
+        Structure of the Lyapunov matrix (see :func:`synth.certify.loop.consensus_loop`).
     formation : synth.formation.FormationSpec, optional
         The certificate is then reported as that of the formation error of (3.5)–(3.7): the
         same loop (:mod:`synth.formation`), so the same numbers.
@@ -388,26 +385,9 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
     start = time.perf_counter()
     blocks, decomposed = _blocks(network, theta, lam, cbar, method, structure, decompose)
     unique, index = _distinct(blocks)
-    for blk in unique:
-        if blk.method == "looped" and blk.system.L > 3:
-            raise InputError(f"method 'looped' handles at most 3 clocks per block; a block of "
-                             f"{blk.system.name} has {blk.system.L} (use 'wirtinger')")
-    done = []  # per distinct block: (certified, margin, status, extra, seconds, certificate)
-    for k, blk in enumerate(unique):
-        if progress is not None:
-            progress.update(1, status=f"block {k + 1}/{len(unique)}: certify ({blk.method})")
-        t0 = time.perf_counter()
-        ok, margin, status, extra, cert = _certify_block(blk, theta, lam, cbar, tau_M, tau_m,
-                                                         progress=progress)
-        done.append((ok, margin, status, extra, time.perf_counter() - t0, cert))
-    results = []
-    for blk, u in zip(blocks, index):
-        ok, margin, status, extra, seconds, _ = done[u]
-        row = {"name": blk.name, "method": unique[u].method, **unique[u].size(),
-               "certified": ok, "margin": margin, "status": status, "solve_seconds": seconds,
-               "same_as": index.index(u)}
-        row.update(extra)
-        results.append(row)
+    _check_looped(unique)
+    done = _certify_distinct(unique, theta, lam, cbar, tau_M, tau_m, progress)
+    results = _component_rows(blocks, unique, index, done)
     certified = all(r["certified"] for r in results)
     margins = [r["margin"] for r in results if r["margin"] is not None]
     failing = next((done[u][5] for u in index if not done[u][0]), None)
@@ -418,63 +398,119 @@ def certify_network(network, theta, lam, cbar, tau_M, tau_m=0.0, method="wirting
                              status="certified" if certified else next(
                                  r["status"] for r in results if not r["certified"]),
                              cascade_depth=_depth(network) if decomposed else 1,
-                             outcome=CertificateStatus.CERTIFIED if certified
+                             outcome=CertificateStatus.CERTIFIED if failing is None
                              else failing.outcome,
                              certificates=[done[u][5] for u in index],
                              request={"method": method, "structure": structure,
                                       "decompose": decompose})
+    gains = (theta, lam, cbar)
     if decay and certified:
-        rates = []
-        for k, blk in enumerate(unique):
-            if progress is not None:
-                progress.describe(f"decay rate, block {k + 1}/{len(unique)}")
-            rate = _block_rate(blk, theta, lam, cbar, tau_M, tau_m, progress=progress)
-            rates.append(rate if rate is not None else 0.0)
-        for r, u in zip(results, index):
-            r["decay_rate"] = rates[u]
-        out.decay_rate = min(rates)
+        _add_decay_rates(out, unique, index, gains, tau_M, tau_m, progress)
     if max_tau:
-        taus = []
-        for k, blk in enumerate(unique):
-            if progress is not None:
-                progress.describe(f"largest tau_M, block {k + 1}/{len(unique)}")
-            tau = _block_max_tau(blk, theta, lam, cbar, tau_M, tau_m, done[k][0], progress)
-            taus.append(tau if tau is not None else 0.0)
-        for r, u in zip(results, index):
-            r["tau_M_max"] = taus[u]
-        out.tau_M_max = min(taus) if taus else None
+        _add_max_tau(out, unique, index, done, gains, tau_M, tau_m, progress)
     if formation is not None:  # the same loop (synth.formation): the same certificate
         out.formation = formation.description
     if delta0 is not None:
-        out.delta0 = float(delta0)
-        if certified:
-            if progress is not None:
-                progress.describe("ultimate bound")
-            if all(b.method != "spectral" for b in unique):
-                system = consensus_loop(network, theta, lam, cbar, structure)
-                mono = method if method in ("jensen", "wirtinger") else "wirtinger"
-                out.ultimate_bound, _ = ultimate_bound(system, tau_M, delta0, tau_m, mono)
-            else:  # the whole network as one spectral block (synth.spectral.ultimate_bound)
-                from .spectral import ultimate_bound as spectral_bound
-
-                out.ultimate_bound, _ = spectral_bound(network, theta, lam, cbar, tau_M,
-                                                       delta0, progress)
+        _add_ultimate_bound(out, network, unique, gains, (tau_M, tau_m, method, structure),
+                            delta0, progress)
     out.solve_seconds = time.perf_counter() - start
     return out
 
 
-def verify_network(network, cert, tau_M=None):
+def _check_looped(unique):
+    """Refuse a looped block of more than 3 clocks (before any solve)."""
+    for blk in unique:
+        if blk.method == "looped" and blk.system.L > 3:
+            raise InputError(f"method 'looped' handles at most 3 clocks per block; a block of "
+                             f"{blk.system.name} has {blk.system.L} (use 'wirtinger')")
+
+
+def _certify_distinct(unique, theta, lam, cbar, tau_M, tau_m, progress):
+    """Per distinct block: ``(certified, margin, status, extra, seconds, certificate)``."""
+    done = []
+    for k, blk in enumerate(unique):
+        if progress is not None:
+            progress.update(1, status=f"block {k + 1}/{len(unique)}: certify ({blk.method})")
+        t0 = time.perf_counter()
+        ok, margin, status, extra, cert = _certify_block(blk, theta, lam, cbar, tau_M, tau_m,
+                                                         progress=progress)
+        done.append((ok, margin, status, extra, time.perf_counter() - t0, cert))
+    return done
+
+
+def _component_rows(blocks, unique, index, done):
+    """The report row of every block (its distinct block's verdict)."""
+    results = []
+    for blk, u in zip(blocks, index):
+        ok, margin, status, extra, seconds, _ = done[u]
+        row = {"name": blk.name, "method": unique[u].method, **unique[u].size(),
+               "certified": ok, "margin": margin, "status": status, "solve_seconds": seconds,
+               "same_as": index.index(u)}
+        row.update(extra)
+        results.append(row)
+    return results
+
+
+def _add_decay_rates(out, unique, index, gains, tau_M, tau_m, progress):
+    """Every distinct block's certified decay rate (bisection); the loop's is the smallest."""
+    rates = []
+    for k, blk in enumerate(unique):
+        if progress is not None:
+            progress.describe(f"decay rate, block {k + 1}/{len(unique)}")
+        rate = _block_rate(blk, *gains, tau_M, tau_m, progress=progress)
+        rates.append(rate if rate is not None else 0.0)
+    for r, u in zip(out.components, index):
+        r["decay_rate"] = rates[u]
+    out.decay_rate = min(rates)
+
+
+def _add_max_tau(out, unique, index, done, gains, tau_M, tau_m, progress):
+    """Every distinct block's largest certified τ_M (bisection); the loop's is the smallest."""
+    taus = []
+    for k, blk in enumerate(unique):
+        if progress is not None:
+            progress.describe(f"largest tau_M, block {k + 1}/{len(unique)}")
+        tau = _block_max_tau(blk, *gains, tau_M, tau_m, done[k][0], progress)
+        taus.append(tau if tau is not None else 0.0)
+    for r, u in zip(out.components, index):
+        r["tau_M_max"] = taus[u]
+    out.tau_M_max = min(taus) if taus else None
+
+
+def _add_ultimate_bound(out, network, unique, gains, request, delta0, progress):
+    """The ultimate bound for ``||u_0|| <= δ0``, on the whole loop (monolithic, or the whole
+    network as one spectral block)."""
+    tau_M, tau_m, method, structure = request
+    out.delta0 = float(delta0)
+    if not out.certified:
+        return
+    if progress is not None:
+        progress.describe("ultimate bound")
+    if all(b.method != "spectral" for b in unique):
+        system = consensus_loop(network, *gains, structure)
+        mono = method if method in ("jensen", "wirtinger") else "wirtinger"
+        out.ultimate_bound, _ = ultimate_bound(system, tau_M, delta0, tau_m, mono)
+    else:  # the whole network as one spectral block (synth.certify.spectral.ultimate_bound)
+        from .spectral import ultimate_bound as spectral_bound
+
+        out.ultimate_bound, _ = spectral_bound(network, *gains, tau_M, delta0, progress)
+
+
+
+
+def verify_network(network: Network, cert: NetworkCertificate, tau_M: float | None = None
+                   ) -> Verification:
     """Re-verify a network certificate from the certificates of its blocks.
 
     The blocks are built again from ``network`` and the gains (not taken from the
     certificate): the decomposition must hold again exactly (the loop block-triangular with
-    the same blocks: :func:`synth.sampled.cascade_components` compares the couplings with 0
+    the same blocks: :func:`synth.certify.loop.cascade_components` compares the couplings with 0
     exactly), and every block's certificate must pass its own re-verification at ``τ_M``
-    (default the certificate's): :func:`synth.certify.verify_values` for a monolithic block,
-    :func:`synth.spectral.verify_block` for a spectral one, :func:`synth.lifted.lifted_verification`
-    for the lifted method's blocks; each strict condition with the margin those functions
-    state.  The cascade theorem of :func:`synth.sampled.cascade_components` then gives the
-    loop.
+    (default the certificate's): :func:`synth.certify.verify.verify_values` for a monolithic block,
+    :func:`synth.certify.spectral.verify_block` for a spectral one,
+    :func:`synth.certify.lifted.lifted_verification` for the lifted method's blocks; each strict
+    condition with the margin those functions state.  The cascade theorem of
+    :func:`synth.certify.loop.cascade_components` then gives the loop.
 
     Parameters
     ----------
@@ -486,7 +522,7 @@ def verify_network(network, cert, tau_M=None):
 
     Returns
     -------
-    synth.certify.Verification
+    synth.certify.checks.Verification
         The first refuted (else undecided) block's verdict, prefixed by its name.
     """
     tau_M = cert.tau_M if tau_M is None else float(tau_M)
@@ -497,12 +533,12 @@ def verify_network(network, cert, tau_M=None):
         return _network_refusal("the certificate carries no block certificates")
     if cert.method == "lifted":
         from .lifted import lifted_verification
-        from .sampled import link_components
+        from .loop import link_components
 
         blocks = link_components(network, consensus_loop(network, theta, lam, cbar, "full"))
         if blocks is None or len(blocks) != len(rows):
             return _network_refusal("the loop does not split into the certificate's blocks")
-        verdicts = [lifted_verification(blk, c.values.get("P"), tau_M, cert.tau_m)
+        verdicts = [lifted_verification(blk, cast(Any, c).values.get("P"), tau_M, cert.tau_m)
                     for blk, c in zip(blocks, certs)]
     else:
         request = cert.request or {"method": cert.method.split(" ")[0], "structure": "agent",
@@ -528,8 +564,6 @@ def _network_refusal(why):
 
 def _verify_block(block, cert, theta, lam, cbar, tau_M, tau_m):
     """One block's re-verification (:func:`verify_network`) as a Verification."""
-    from .splitloop import BlockCertificate
-
     if block.method == "spectral":
         from .spectral import verify_block
 
@@ -559,318 +593,15 @@ def _depth(network):
     return int(nx.dag_longest_path_length(nx.condensation(G))) + 1
 
 
-@dataclass
-class TuneResult:
-    """The outcome of :func:`tune`.
 
-    Attributes
-    ----------
-    gains : dict
-        The best certified ``{"theta", "lambda", "cbar"}``.
-    decay_rate : float
-        Its certified decay rate (from the final, fresh certificate).
-    certificate : NetworkCertificate
-        The final certificate of ``gains`` (certified again from scratch, with ``decay=True``).
-    evaluated : list of dict
-        Every candidate: gains and ``decay_rate`` (``None``: not scored because it does not beat
-        the best so far; ``-1``: not certified at all), the :func:`screen` values
-        ``abscissa`` and ``periodic_limit`` (``None``: stable at every screened period), and
-        ``screened`` (ruled out by the screen, without an LMI).
-    seconds : float
-    stopped : str
-        Why the search ended: ``"converged"``, ``"budget"`` or ``"time limit"``.
-    """
-
-    gains: dict
-    decay_rate: float
-    certificate: NetworkCertificate
-    evaluated: list
-    seconds: float
-    stopped: str = "converged"
-
-    @property
-    def screened(self):
-        """Candidates the screen ruled out without an LMI."""
-        return sum(bool(e["screened"]) for e in self.evaluated)
-
-    def as_dict(self, timings=True):
-        d = {"gains": self.gains, "decay_rate": self.decay_rate,
-             "certificate": self.certificate.as_dict(), "evaluated": self.evaluated,
-             "stopped": self.stopped, "search": "pattern search in (log theta, "
-             "log(lambda/theta), log cbar) maximising the certified decay rate"}
-        if timings:
-            d["seconds"] = self.seconds
-        else:
-            d["certificate"].pop("solve_seconds", None)
-            for comp in d["certificate"].get("components", []):
-                comp.pop("solve_seconds", None)
-        return d
-
-
-def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
-    """The certified rate of a candidate if it beats ``best`` by :data:`IMPROVEMENT`, else
-    ``None`` (it may still be certified), or ``-1.0`` when it is not even stable-certified
-    (only decided when ``best < 0``)."""
-    blocks = _blocks(network, theta, lam, cbar, method)[0]
-    unique, _ = _distinct(blocks)
-    if best >= 0:
-        target = best * (1 + IMPROVEMENT) if best > 0 else 1e-6
-        for blk in unique:  # cheap question first: does every block certify the target?
-            if not _certify_block(blk, theta, lam, cbar, tau_M, tau_m, target)[0]:
-                return None
-        rates = [_block_rate(b, theta, lam, cbar, tau_M, tau_m, rel_tol=0.1, lower=target)
-                 for b in unique]
-    else:
-        rates = [_block_rate(b, theta, lam, cbar, tau_M, tau_m, rel_tol=0.1) for b in unique]
-        if any(r is None for r in rates):
-            return -1.0
-    rates = [r or 0.0 for r in rates]
-    return min(rates)
-
-
-#: Periods of the tune screen, as multiples of τ_M: those up to 1 decide (exactly) that a
-#: candidate cannot be certified; the larger ones only grade how far from it the candidate is.
-SCREEN_PERIODS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0)
-#: Candidates the screen alone may reject, per unit of :func:`tune`'s budget (a screen costs
-#: milliseconds against seconds for a candidate that needs an LMI).
-SCREEN_FACTOR = 10
-
-
-def screen(network, theta, lam, cbar, tau_M, tau_m=0.0):
-    """Cheap necessary conditions for a certificate at ``τ_M``, exact where they fail.
-
-    Returns ``(abscissa, limit)``: the largest real part of an eigenvalue of the loop under
-    continuous measurement (:func:`synth.splitloop.continuous_abscissa`, over the strongly
-    connected blocks of the follower graph, whose synchronous loops form a cascade) and the first
-    period of :data:`SCREEN_PERIODS` ``· τ_M`` at which synchronous periodic sampling is
-    unstable (:func:`synth.splitloop.first_unstable_period`; ``inf`` if none).  Synchronous
-    periodic sampling with a period in ``(τ_m, τ_M]`` is one admissible sampling, so
-    ``tau_m < limit <= tau_M`` proves that no method can certify the gains at ``τ_M``, and a
-    continuous-time loop that is not Hurwitz (``abscissa >= 0``) cannot be certified at any.
-    """
-    from .splitloop import block_data, synchronous_screen
-
-    periods = [f * tau_M for f in SCREEN_PERIODS]
-    abscissa, limit = -math.inf, math.inf
-    for nodes in scc_order(network):
-        a, h = synchronous_screen(block_data(network, nodes), theta, lam, cbar, periods)
-        abscissa, limit = max(abscissa, a), min(limit, h)
-    return abscissa, limit
-
-
-def _screened_out(abscissa, limit, tau_M, tau_m):
-    return abscissa >= 0 or tau_m < limit <= tau_M
-
-
-def _surrogate(abscissa, limit, tau_M, theta):
-    """The search value of a candidate that is not certified, in ``(-3, -1)`` (every certified
-    rate is >= 0): closer to stabilising (a smaller abscissa relative to θ: scaling θ and λ by
-    the same factor scales time, and the abscissa with it), then a larger synchronous periodic
-    limit relative to ``τ_M``, is better."""
-    if abscissa >= 0:
-        return -2.0 - (abscissa / theta) / (1.0 + abscissa / theta)
-    ratio = min(limit / tau_M, SCREEN_PERIODS[-1] + 1.0)  # inf: beyond the screen's periods
-    return -1.0 - 1.0 / (1.0 + ratio)
-
-
-def _evaluate(network, theta, lam, cbar, tau_M, tau_m, method, best):
-    """One candidate of :func:`tune`: ``(rate, abscissa, limit)``, where ``rate`` is that of
-    :func:`_beats`, or ``-1.0`` without any LMI when :func:`screen` already rules it out (only
-    asked while nothing is certified: afterwards a screened-out candidate cannot beat ``best``
-    either, and gets ``None`` without a solve)."""
-    abscissa, limit = screen(network, theta, lam, cbar, tau_M, tau_m)
-    if _screened_out(abscissa, limit, tau_M, tau_m):
-        return (-1.0 if best < 0 else None), abscissa, limit
-    return _beats(network, theta, lam, cbar, tau_M, tau_m, method, best), abscissa, limit
-
-
-def _evaluate_task(context, args):
-    """One candidate of :func:`tune` as a campaign task (:class:`synth.campaign.Engine`)."""
-    return _evaluate(*args)
-
-
-_UNSET = object()
-
-
-def tune(network, tau_M, tau_m=0.0, method="wirtinger", budget=24, start=None,
-         time_limit=None, progress=None, max_tau=False, jobs=1, scheduler=None):
-    """Search (θ, λ, c̄) maximising the certified decay rate at ``τ_M`` (module docstring).
-
-    Parameters
-    ----------
-    method : str
-        One of :data:`NETWORK_METHODS`.
-    jobs : int
-        Worker processes.  With more than one, the (up to 6) neighbours of a pattern-search
-        step are evaluated at once, all against the best rate at the start of the step; the
-        step then takes the first improving neighbour in the fixed order, exactly as the
-        one-process search does (whose evaluations of the neighbours before that one see the
-        same best rate).  Neighbours evaluated beyond it are discarded, so the result, the
-        list of evaluated candidates and the budget count do not depend on ``jobs``.  The
-        candidates are the tasks of a campaign engine (:class:`synth.campaign.Engine`): with
-        ``jobs > 1`` a local Dask cluster of fresh worker processes (spawned, not forked: a
-        fork taken while the solver's or BLAS's threads hold locks deadlocks the child), so a
-        script calling ``tune(..., jobs > 1)`` needs the usual ``if __name__ == "__main__":``
-        guard of :mod:`multiprocessing`.
-    scheduler : str, optional
-        Evaluate the candidates on the Dask scheduler at this address instead (default
-        ``$DASK_SCHEDULER_ADDRESS`` when set); the result does not depend on it either.
-    budget : int
-        Number of gain triples that need an LMI.  Candidates that :func:`screen` rules out
-        (continuous-time loop not Hurwitz, or synchronous periodic sampling unstable at a
-        period in ``(τ_m, τ_M]``) cost no LMI and do not count, up to :data:`SCREEN_FACTOR`
-        ``· budget`` of them.  While nothing is certified the search climbs the screen's
-        surrogate (:func:`_surrogate`) instead of the rate, so that it walks from a start that
-        does not stabilise the loop (on a directed ring, ``λ = 0.1 θ``) towards one that does.
-    start : (θ, λ, c̄), optional
-    time_limit : float, optional
-        Seconds after which no new candidate is started; the best certified candidate found
-        so far is then certified again and returned.
-    progress : synth.progress.Progress, optional
-        Advanced once per candidate; its status shows the best certified candidate so far.
-    max_tau : bool
-        Also bisect the winner's largest certified τ_M in its final certification.
-
-    Raises
-    ------
-    CertificateError
-        When no candidate could be certified (exit status 3 on the command line).
-    """
-    if method not in NETWORK_METHODS:
-        raise InputError(f"unknown method {method!r} for a network (valid: "
-                         f"{', '.join(NETWORK_METHODS)})")
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise InputError(f"jobs must be an integer >= 1, got {jobs!r}")
-    check_size(network, method)
-    t0 = time.perf_counter()
-    theta0, lam0, cbar0 = start or (1.3 / tau_M, 0.13 / tau_M, 1.0)  # θτ_M = 1.3, λ = 0.1 θ
-    point = [math.log(theta0), math.log(lam0 / theta0), math.log(cbar0)]
-    cache, evaluated = {}, []
-    state = {"best": -math.inf, "stopped": "converged"}
-
-    def gains_of(u):
-        theta, ratio, cbar = math.exp(u[0]), math.exp(u[1]), math.exp(u[2])
-        return theta, theta * min(ratio, 0.9), cbar
-
-    def out_of_time():
-        if time_limit is not None and time.perf_counter() - t0 >= time_limit:
-            state["stopped"] = "time limit"
-            return True
-        return False
-
-    def key_of(u):
-        return tuple(round(v, 6) for v in u)
-
-    def attempts():
-        return sum(not e["screened"] for e in evaluated)
-
-    def spent():
-        """The budget is spent: ``budget`` candidates needed an LMI, or the screen alone
-        rejected :data:`SCREEN_FACTOR` times as many (each costs milliseconds)."""
-        return (attempts() >= budget
-                or len(evaluated) - attempts() >= SCREEN_FACTOR * budget)
-
-    def score(u, answer=_UNSET):
-        key = key_of(u)
-        if key in cache:
-            return cache[key]
-        theta, lam, cbar = gains_of(u)
-        if answer is _UNSET:
-            answer = _evaluate(network, theta, lam, cbar, tau_M, tau_m, method, state["best"])
-        rate, abscissa, limit = answer
-        screened = _screened_out(abscissa, limit, tau_M, tau_m)
-        evaluated.append({"theta": theta, "lambda": lam, "cbar": cbar, "decay_rate": rate,
-                          "screened": screened, "abscissa": abscissa,
-                          "periodic_limit": _finite(limit)})
-        if rate is None:
-            value = -math.inf
-        elif rate < 0:
-            value = _surrogate(abscissa, limit, tau_M, theta)
-        else:
-            value = rate
-        cache[key] = value
-        if value > state["best"]:
-            state["best"] = value
-            if value >= 0:
-                state["label"] = (f"best certified: {value:.4g} 1/s at theta = {theta:.4g}, "
-                                  f"lambda = {lam:.4g}, cbar = {cbar:.4g}")
-        if progress is not None:
-            progress.update(1, status=state.get("label", "none certified yet"))
-        return value
-
-    from .campaign import Engine, one_blas_thread
-
-    # candidates evaluated here run with one BLAS thread, as on the workers: the same
-    # arithmetic whatever ``jobs`` (see synth.campaign.one_blas_thread)
-    limit, engine = one_blas_thread(), None
-    try:
-        best = score(point)
-        step = [0.5, 0.5, 0.5]
-        engine = Engine(jobs, scheduler, preload=(__name__,))
-        parallel = engine.dask is not None
-        while max(step) > 0.05:
-            if spent():
-                state["stopped"] = "budget"
-                break
-            if out_of_time():
-                break
-            improved = False
-            cands = []
-            for k in range(3):
-                for sign in (1, -1):
-                    cand = list(point)
-                    cand[k] += sign * step[k]
-                    if not (k == 1 and cand[1] > math.log(0.9)):
-                        cands.append(cand)
-            speculative = {}
-            if parallel:  # evaluate the step's new neighbours at once (see ``jobs``)
-                fresh, seen = [], set()
-                for cand in cands:
-                    key = key_of(cand)
-                    if key not in cache and key not in seen:
-                        seen.add(key)
-                        fresh.append(cand)
-                args = [(network, *gains_of(c), tau_M, tau_m, method, state["best"])
-                        for c in fresh]
-                answers = engine.map(_evaluate_task, None, args, name="synth tune")
-                for cand, answer in zip(fresh, answers):
-                    speculative[key_of(cand)] = answer
-            for cand in cands:
-                if spent() or (not parallel and out_of_time()):
-                    break
-                val = score(cand, speculative.get(key_of(cand), _UNSET))
-                if val > best:
-                    best, point, improved = val, cand, True
-                    break
-            if not improved:
-                step = [s / 2 for s in step]
-    finally:
-        if engine is not None:
-            engine.close()
-        limit.unregister()
-    if best < 0:
-        raise CertificateError(f"tune: none of the {len(evaluated)} gain triples tried could be "
-                               f"certified at tau_M = {tau_M:g} s ({attempts()} needed an LMI, "
-                               f"{len(evaluated) - attempts()} were ruled out by the "
-                               f"synchronous screen; {state['stopped']})")
-    theta, lam, cbar = gains_of(point)
-    if progress is not None:
-        progress.describe("tune: certifying the winner again")
-    cert = certify_network(network, theta, lam, cbar, tau_M, tau_m, method, decay=True,
-                           max_tau=max_tau, progress=progress)
-    if not cert.certified:  # cannot happen unless the solver is not deterministic
-        raise CertificateError("tune: the best candidate failed its final certification")
-    return TuneResult({"theta": theta, "lambda": lam, "cbar": cbar}, cert.decay_rate, cert,
-                      evaluated, time.perf_counter() - t0, state["stopped"])
-
-
-def certify_network_lifted(network, theta, lam, cbar, tau_M, tau_m=0.0, max_tau=False,
-                           progress=None):
+def certify_network_lifted(network: Network, theta: float, lam: float, cbar: float,
+                           tau_M: float, tau_m: float = 0.0, max_tau: bool = False,
+                           progress: Progress | None = None) -> NetworkCertificate:
     """The lifted certificate of an acyclic network's loop, block by block.
 
-    The loop splits into single-clock blocks (:func:`synth.sampled.link_components`: each
+    The loop splits into single-clock blocks (:func:`synth.certify.loop.link_components`: each
     observer link, then each follower with its self-link), each certified by
-    :func:`synth.lifted.certify_lifted`; identical blocks (the same matrices, compared by
+    :func:`synth.certify.lifted.certify_lifted`; identical blocks (the same matrices, compared by
     bytes) share one certificate.  A cascade of blocks that are each uniformly exponentially
     stable for every admissible sampling sequence is itself uniformly exponentially stable
     (variation of
@@ -890,7 +621,7 @@ def certify_network_lifted(network, theta, lam, cbar, tau_M, tau_m=0.0, max_tau=
         When the follower graph has a cycle (its blocks would have several clocks).
     """
     from .lifted import certify_lifted, max_tau_lifted
-    from .sampled import link_components
+    from .loop import link_components
 
     system = consensus_loop(network, theta, lam, cbar, structure="full")
     blocks = link_components(network, system)
@@ -898,7 +629,9 @@ def certify_network_lifted(network, theta, lam, cbar, tau_M, tau_m=0.0, max_tau=
         raise InputError(f"{network.name}: --method lifted needs an acyclic follower graph "
                          "(a cycle joins several sampling clocks in one block)")
     start = time.perf_counter()
-    done, rows, certificates = {}, [], []
+    done: dict[tuple[bytes, ...], Any] = {}
+    rows: list[dict[str, Any]] = []
+    certificates: list[Certificate | BlockCertificate] = []
     for k, blk in enumerate(blocks):
         key = (blk.A.tobytes(), blk.G.tobytes(), blk.E.tobytes(), blk.F.tobytes())
         if key not in done:

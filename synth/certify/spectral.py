@@ -12,7 +12,7 @@ certifies the same loop, under the same independent per-link sampling (intervals
 
 The model, rewritten
 --------------------
-Write the loop of :func:`synth.sampled.consensus_loop` (m = 1) with the link incidence: ``W``
+Write the loop of :func:`synth.certify.loop.consensus_loop` (m = 1) with the link incidence: ``W``
 (``N x L``) holds the control weights ``w_l`` of follower i's links in row i, ``S``
 (``L x N``) selects each link's sender (zero row for a leader link), so that ``W S = H``.  With
 ``K = K_c Γ_λ = [λ², 2λ]``, ``L_θ = [2θ; θ²]``, ``A_o = A - L_θ C``:
@@ -61,8 +61,8 @@ with intervals at most ``τ_M``: ``V = n_c^{-2} Σ_k x_k^* X_k x_k + Σ_l |w_l| 
 (``x = (V^{-1} ⊗ I)(e, φ, ζ)``) satisfies ``V̇ + 2αV <= 0``.
 
 For blocks of at most :data:`DENSE_NETWORK_LIMIT` followers, conditions 1–3 are replaced by
-the dense form of :mod:`synth.dense` (its theorem and proof are in that module): one LMI over
-the network state and every link's ``z_l``, solved together with one Wirtinger LMI per link,
+the dense form of :mod:`synth.certify.dense` (its theorem and proof are in that module): one LMI
+over the network state and every link's ``z_l``, solved together with one Wirtinger LMI per link,
 each link with its own supply ``g_l r² + 2 b_l r z - ρ_l z²``.  No eigenvectors enter (no κ),
 and the cross term ``b_l`` keeps the phase of the sampling deviation that the tie below throws
 away.
@@ -76,7 +76,7 @@ gives ``ẑ_i² <= c_i Σ_{l ∈ in(i)} |w_l| z_l²``, and ``Σ_l |w_l| r_{s(l)}
 ``V̇ + 2αV <= 0``.  ``V`` is positive definite in ``(e, φ, ζ, δ)`` and the Wirtinger terms
 vanish or decrease at resets, so ``(e, ε) = (e, φ_s + δ)`` decays like ``e^{-αt}``.  Every
 inequality is strict (with the verified margins), which is what the cascade argument of
-:func:`synth.sampled.cascade_components` needs when a strongly connected block is driven by
+:func:`synth.certify.loop.cascade_components` needs when a strongly connected block is driven by
 earlier blocks. ∎
 
 What it costs, and what it gives up
@@ -102,21 +102,21 @@ matrix certifies τ_M = 0.01 s (margin 1.6e-4) but its 70-state block takes 39 s
 it was only tried up to 80 states.  Conditioning, scaling and the margin were not the cause.
 """
 
+from __future__ import annotations
+
 import math
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-from .certify import (
-    CertificateStatus,
-    Check,
-    positive_definite,
-    rounding_bound,
-)
+from ..exceptions import InputError
+from .checks import Check, positive_definite, rounding_bound
 from .dense import certify_block_dense, dense_decay_rate, dense_max_tau, verify_dense
-from .exceptions import InputError
-from .splitloop import (  # noqa: F401  (re-exported: the public names of both certificates)
+from .outcome import CertificateStatus
+from .split import (  # noqa: F401  (re-exported: the public names of both certificates)
     _A,
     _B,
     _C,
@@ -144,6 +144,10 @@ from .splitloop import (  # noqa: F401  (re-exported: the public names of both c
     verify_link,
 )
 
+if TYPE_CHECKING:
+    from ..graph import Network
+    from ..progress import Progress
+
 __all__ = ["LinkCertificate", "ModeCertificate", "BlockCertificate", "link_matrices",
            "certify_link", "verify_link", "mode_matrices", "mode_gains", "block_data",
            "certify_block", "verify_block", "residual_bound", "block_max_tau", "block_decay_rate",
@@ -156,7 +160,8 @@ _GRID = np.logspace(-4, 4, 1601)
 
 
 # ------------------------------------------------------------------------------- the modes
-def mode_gains(mus, theta, lam, cbar, alpha=0.0):
+def mode_gains(mus: ArrayLike, theta: float, lam: float, cbar: float, alpha: float = 0.0
+               ) -> NDArray[np.float64]:
     """Estimates of ``sup_ω |T_k(jω - α)|`` per mode, with the mode's transfer ``ẑ -> r``
 
     ``T_k(s) = c̄ g_r(s) k_L(s) / (1 + c̄ μ_k q(s))``, ``g_r = (s + 2θ)/(s + θ)²``,
@@ -202,10 +207,10 @@ def _mode_lmi(mu, theta, lam, cbar, alpha, g2, X):
     return M
 
 
-_MODE_PROBLEM = {}
+_MODE_PROBLEM: dict[str, Any] = {}
 #: Floor of ``X_k`` in the solver (``X_k ⪰ _MODE_X_FLOOR I``; the mode LMI's ``-1`` entry
 #: fixes the scale, so this only keeps the solver away from singular X).  The verification
-#: asks ``X_k ≻ 0`` with the margin of :func:`synth.certify.positive_definite`.
+#: asks ``X_k ≻ 0`` with the margin of :func:`synth.certify.checks.positive_definite`.
 _MODE_X_FLOOR = 1e-9
 
 
@@ -252,7 +257,7 @@ def certify_mode(mu, theta, lam, cbar, alpha, g2):
 
 def _mode_margin(mu, theta, lam, cbar, alpha, g2, X):
     """Absolute margin ``-λ_max`` of the mode LMI, or -inf when X is not positive definite
-    (strictly, with the margin of :func:`synth.certify.positive_definite`)."""
+    (strictly, with the margin of :func:`synth.certify.checks.positive_definite`)."""
     X = (X + X.conj().T) / 2
     if not np.all(np.isfinite(X)) or not positive_definite("X", X).passed:
         return -np.inf
@@ -262,14 +267,15 @@ def _mode_margin(mu, theta, lam, cbar, alpha, g2, X):
 
 def _mode_scale(mu, theta, lam, cbar, alpha, g2, X):
     """``Σ_t Π ||factor||_F`` of the products :func:`_mode_lmi` assembles (the ``scale`` of
-    :func:`synth.certify.rounding_bound`)."""
+    :func:`synth.certify.checks.rounding_bound`)."""
     Ahat, Bhat, Cr = mode_matrices(mu, theta, lam, cbar)
     normX = float(np.linalg.norm(X))
     return (2 * normX * (float(np.linalg.norm(Ahat)) + alpha + float(np.linalg.norm(Bhat)))
             + g2 * float(np.linalg.norm(Cr)) ** 2 + 1.0)
 
 
-def residual_bound(E_norm, theta, lam, cbar, X_norm):
+def residual_bound(E_norm: float, theta: float, lam: float, cbar: float, X_norm: float
+                   ) -> float:
     """Condition 3: a bound on what the residual ``E = V^{-1} H V - Λ`` adds to the summed
     mode inequalities, per unit of ``||(x, ŷ)||²``.
 
@@ -311,7 +317,7 @@ def _modal(block):
     return mu, n_d, n_c, kappa, float(np.linalg.norm(E, 2))
 
 
-_MODAL_CACHE = {}
+_MODAL_CACHE: dict[str, Any] = {}
 
 
 def _modal_cached(block):
@@ -323,7 +329,7 @@ def _modal_cached(block):
     return _MODAL_CACHE[key]
 
 
-_GAIN_CACHE = {}
+_GAIN_CACHE: dict[tuple[Any, ...], float] = {}
 
 
 def _worst_mode_gain(block, theta, lam, cbar, alpha):
@@ -354,7 +360,7 @@ def _distinct_modes(mu):
     return keep, seen
 
 
-#: Blocks of at most this many followers take the dense form (:mod:`synth.dense`: one LMI of
+#: Blocks of at most this many followers take the dense form (:mod:`synth.certify.dense`: one LMI of
 #: ``6n + L`` rows, no eigenvectors, so no κ).  Measured on the 10-follower random digraphs:
 #: a 5-follower block (19 links) about 1 s per solve, an 8-follower one (27 links) about 6 s.
 DENSE_NETWORK_LIMIT = 8
@@ -368,8 +374,9 @@ def _form(block, form):
     return form
 
 
-def certify_block(block, theta, lam, cbar, tau_M, alpha=0.0, link=None, progress=None,
-                  form="auto"):
+def certify_block(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
+                  alpha: float = 0.0, link: LinkCertificate | None = None,
+                  progress: Progress | None = None, form: str = "auto") -> BlockCertificate:
     """Certify one block with the spectral theorem; every condition re-verified in numpy.
 
     Parameters
@@ -379,7 +386,7 @@ def certify_block(block, theta, lam, cbar, tau_M, alpha=0.0, link=None, progress
         A link certificate for the same ``(θ, λ, τ_M, α)`` (shared by all blocks); verified
         again here.
     form : {"auto", "modal", "dense"}
-        Conditions 1–3 (modes), or the dense form of :mod:`synth.dense` (one LMI over the
+        Conditions 1–3 (modes), or the dense form of :mod:`synth.certify.dense` (one LMI over the
         network and the links, for blocks of at most :data:`DENSE_NETWORK_LIMIT` followers
         with ``auto``; ``link`` is then unused).
     """
@@ -425,15 +432,16 @@ def certify_block(block, theta, lam, cbar, tau_M, alpha=0.0, link=None, progress
     return out
 
 
-def verify_block(block, theta, lam, cbar, cert):
+def verify_block(block: BlockData, theta: float, lam: float, cbar: float,
+                 cert: BlockCertificate) -> tuple[bool, dict[str, Any]]:
     """Re-check conditions 1–3 of a block certificate from its numbers alone.
 
     The modal data are recomputed from ``block.H`` (not taken from the certificate); each
     eigenvalue must carry a mode certificate (its own, or the conjugate of its conjugate's).
-    Conditions and margins (:func:`synth.certify.negative_definite`: relative to the matrix's
+    Conditions and margins (:func:`synth.certify.checks.negative_definite`: relative to the matrix's
     norm, tolerance ``max(VERIFY_TOLERANCE, rounding bound)``):
 
-    1. the link: ``P ≻ 0`` and the link LMI ``≺ 0`` (:func:`synth.splitloop.link_checks`;
+    1. the link: ``P ≻ 0`` and the link LMI ``≺ 0`` (:func:`synth.certify.split.link_checks`;
        ``W_z >= 0``, ``γ > 0`` exactly);
     2. every mode: ``X_k ≻ 0`` strictly;
     3. the tie and the rounding of ``E``: ``(min_k m_k - residual_bound) / max(1, ||X||)``
@@ -447,12 +455,12 @@ def verify_block(block, theta, lam, cbar, cert):
         ``link`` (margin of condition 1), ``modes`` (how many mode LMIs were checked),
         ``kappa``, ``residual`` (the bound of condition 3), ``margin`` (the smallest relative
         margin), ``failed`` (the first condition that failed, or None) and, when not
-        verified, ``outcome`` (:class:`synth.certify.CertificateStatus`; absent: not
+        verified, ``outcome`` (:class:`synth.certify.outcome.CertificateStatus`; absent: not
         certified).
     """
     if cert.form == "dense":
         return verify_dense(block, theta, lam, cbar, cert)
-    checks = {"failed": None}
+    checks: dict[str, Any] = {"failed": None}
     link = cert.link
     if link is None or (link.theta, link.lam, link.tau_M, link.alpha) != (
             theta, lam, cert.tau_M, cert.alpha):
@@ -473,27 +481,10 @@ def verify_block(block, theta, lam, cbar, cert):
     if not np.isfinite(g2):
         checks["failed"] = "H has no eigenbasis"
         return False, checks
-    table = {}
-    for m, X in cert.modes:
-        table[(float(m.real), float(m.imag))] = X
-    margins, scales, X_norm = [], [], 0.0
-    for m in mu:
-        key = (float(m.real), float(m.imag))
-        if key in table:
-            X = table[key]
-        elif (key[0], -key[1]) in table:
-            X = table[(key[0], -key[1])].conj()
-        else:
-            checks["failed"] = f"no certificate for the mode mu = {m:.6g}"
-            return False, checks
-        X = np.asarray(X)
-        if X.shape != (6, 6) or not np.all(np.isfinite(X)):
-            checks["failed"] = f"the certificate of the mode mu = {m:.6g} is malformed"
-            return False, checks
-        conditions.append(positive_definite(f"X of the mode mu = {m:.6g} positive definite", X))
-        margins.append(_mode_margin(m, theta, lam, cbar, cert.alpha, g2, X))
-        scales.append(_mode_scale(m, theta, lam, cbar, cert.alpha, g2, X))
-        X_norm = max(X_norm, float(np.linalg.norm(X, 2)))
+    margins, scales, X_norm, missing = _mode_checks(mu, cert, theta, lam, cbar, g2, conditions)
+    if missing is not None:
+        checks["failed"] = missing
+        return False, checks
     checks["modes"] = len(margins)
     worst = min(margins) if margins else math.inf
     bound = residual_bound(E_norm, theta, lam, cbar, X_norm)
@@ -513,8 +504,35 @@ def verify_block(block, theta, lam, cbar, cert):
                             f"bound {bound:.3g}: {failed})")
         checks["outcome"] = outcome
         return False, checks
-    checks["margin"] = float(min(lmargin, worst / unit))
+    checks["margin"] = float(min(cast(float, lmargin), worst / unit))
     return True, checks
+
+
+def _mode_checks(mu, cert, theta, lam, cbar, g2, conditions):
+    """Condition 2 for every eigenvalue of ``mu``: its mode certificate (its own, or the conjugate
+    of its conjugate's) must be a finite 6 x 6 matrix; ``X_k ≻ 0`` is appended to
+    ``conditions``.  Returns ``(margins, scales, max ||X_k||, None)``, or a description of the
+    first missing or malformed certificate as the fourth item."""
+    table = {}
+    for m, X in cert.modes:
+        table[(float(m.real), float(m.imag))] = X
+    margins, scales, X_norm = [], [], 0.0
+    for m in mu:
+        key = (float(m.real), float(m.imag))
+        if key in table:
+            X = table[key]
+        elif (key[0], -key[1]) in table:
+            X = table[(key[0], -key[1])].conj()
+        else:
+            return margins, scales, X_norm, f"no certificate for the mode mu = {m:.6g}"
+        X = np.asarray(X)
+        if X.shape != (6, 6) or not np.all(np.isfinite(X)):
+            return margins, scales, X_norm, f"the certificate of the mode mu = {m:.6g} is malformed"
+        conditions.append(positive_definite(f"X of the mode mu = {m:.6g} positive definite", X))
+        margins.append(_mode_margin(m, theta, lam, cbar, cert.alpha, g2, X))
+        scales.append(_mode_scale(m, theta, lam, cbar, cert.alpha, g2, X))
+        X_norm = max(X_norm, float(np.linalg.norm(X, 2)))
+    return margins, scales, X_norm, None
 
 
 # ------------------------------------------------------------------- searches over τ_M and α
@@ -551,8 +569,9 @@ def _certify_below(block, theta, lam, cbar, value, other, kind, progress):
     return None, None
 
 
-def block_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=5e-3, progress=None,
-                  form="auto"):
+def block_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha: float = 0.0,
+                  rel_tol: float = 5e-3, progress: Progress | None = None, form: str = "auto"
+                  ) -> tuple[float | None, BlockCertificate | None]:
     """The largest certified ``τ_M`` of a block (bisection on the cheap tie, then certified).
 
     Returns ``(tau, BlockCertificate)`` or ``(None, None)``.
@@ -578,8 +597,10 @@ def block_max_tau(block, theta, lam, cbar, alpha=0.0, rel_tol=5e-3, progress=Non
     return _certify_below(block, theta, lam, cbar, lo, alpha, "tau", progress)
 
 
-def block_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, progress=None,
-                     form="auto"):
+def block_decay_rate(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
+                     rel_tol: float = 2e-2, lower: float | None = None,
+                     progress: Progress | None = None, form: str = "auto"
+                     ) -> tuple[float | None, BlockCertificate | None]:
     """The largest certified decay rate of a block at ``τ_M``; ``(None, None)`` if not even
     α = 0 is certified."""
     if _form(block, form) == "dense":
@@ -601,7 +622,7 @@ def block_decay_rate(block, theta, lam, cbar, tau_M, rel_tol=2e-2, lower=None, p
 
 
 # ------------------------------------------------------------------------- ultimate bound
-def observer_l1_gains(theta, lam):
+def observer_l1_gains(theta: float, lam: float) -> tuple[float, float]:
     """``(β_K, β_B)``: the L1 norms of ``K e^{A_o t} B`` and ``B^T e^{A_o t} B``.
 
     ``(sI - A_o)^{-1} B = [1; s + 2θ]/(s + θ)²`` has the impulse response
@@ -611,7 +632,9 @@ def observer_l1_gains(theta, lam):
     return lam**2 / theta**2 + 4 * lam / theta, 2.0 / theta
 
 
-def ultimate_bound(network, theta, lam, cbar, tau_M, delta0, progress=None):
+def ultimate_bound(network: Network, theta: float, lam: float, cbar: float, tau_M: float,
+                   delta0: float, progress: Progress | None = None
+                   ) -> tuple[float | None, float | None]:
     """A certified bound on ``limsup Σ_i ||e_i(t)||`` for a leader input ``|u_0(t)| <= δ0``.
 
     The whole network is one block (the cascade is not used: its blocks' bounds would have to
@@ -657,7 +680,8 @@ def ultimate_bound(network, theta, lam, cbar, tau_M, delta0, progress=None):
         lam_min = min(lam_min, float(eig[0]))
         total += float(eig[-1]) * (abs(c1[k]) + math.sqrt(2) * cbar * beta_K * abs(cb[k])) ** 2
     alpha = cert.alpha
-    M = total / (n_c**2 * alpha) + cert.link.gamma**2 * beta_B**2 * float(np.sum(network.pinning))
+    gamma = cast(LinkCertificate, cert.link).gamma
+    M = total / (n_c**2 * alpha) + gamma**2 * beta_B**2 * float(np.sum(network.pinning))
     bound = (math.sqrt(network.N) * float(np.linalg.norm(V, 2)) * n_c
              * math.sqrt(M / (alpha * lam_min)) * delta0)
     return bound, alpha

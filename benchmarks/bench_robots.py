@@ -13,8 +13,8 @@ Run: python benchmarks/bench_robots.py [--seeds 0 1 2 3] [--duration 60]
 import argparse
 import time
 
-from sim_validate.robot_scenarios import load_robot_scenario
 from sim_validate.robots import extra_path_length, path_deviation, simulate_robot_batch
+from sim_validate.robots.examples import load_robot_scenario
 
 CASES = ["thesis-sec-4.11-square", "thesis-sec-4.11-square-moving", "thesis-sec-4.11-circle",
          "thesis-sec-4.11-circle-moving"]

@@ -5,7 +5,7 @@
    --lambda 0.7 --cbar 1.6`` runs): its seconds, the certified ``τ_a^*``, ``μ``, ``α`` and the
    number of LMI solves; beside it the corrected Theorem 29's threshold and the ratio of the
    two.  Issue target: ``τ_a^* < 10 s``.
-2. 200 seeded runs (:func:`sim_validate.switch_check.validate_switching`) with switching
+2. 200 seeded runs (:func:`sim_validate.checks.switching.validate_switching`) with switching
    signals at ``1.05 τ_a^*`` (N0 = 2, dwell ``τ_a/10``), 60 s each: how many stay inside the
    certified envelope, the worst envelope ratio, and the worst measured decay rate of
    ``Σ ||e_i||`` against the certified rate ``α - ln μ / (2τ_a)``.
@@ -35,7 +35,7 @@ def main():
     parser.add_argument("--below-runs", type=int, default=50)
     args = parser.parse_args()
 
-    from sim_validate.switch_check import validate_switching
+    from sim_validate.checks.switching import validate_switching
     from synth.examples import resolve_graphs
     from synth.switched import certify_switching
     from synth.theorem29 import theorem29

@@ -8,7 +8,7 @@
     (further options ``[--jobs N] [--scheduler ADDRESS] [--out DIR | --resume DIR] [--quiet]``)
     Many seeded runs with random schedules and initial states; convergence statistics, set
     beside two different certificates: ``certificate``, the verdict of the certificate engine
-    (:func:`synth.netcert.certify_network`, sampled-data LMIs, with its certified decay rate
+    (:func:`synth.certify.network.certify_network`, sampled-data LMIs, with its certified decay rate
     compared with the worst measured one), and ``theorem24_region``, whether the gains satisfy
     (2.20)-(2.22) of Theorem 24 (only then is (2.23) checked on every run).  τ_m and τ_M
     default to the embedded example's (:func:`synth.examples.resolve_sampling`).  Exits 3
@@ -30,7 +30,7 @@ within ``2r`` (the achieved minimum distance, or its certified lower bound, is `
 repulsion the distances are reported only.  A run forced past Assumption 40 exits 0 but is flagged
 (``"assumption_40": {"holds": false, ...}`` and a warning line).
 
-The unicycle scenarios of Chapter 4 (``thesis-sec-4.*``, :mod:`sim_validate.robot_scenarios`)
+The unicycle scenarios of Chapter 4 (``thesis-sec-4.*``, :mod:`sim_validate.robots.examples`)
 run through the same ``run`` command (nonlinear, RK4; ``--method`` does not apply).  With
 repulsion, ``run`` also simulates the scenario without repulsion and with the other repulsion
 mode on the same schedule and reports the path deviation of each (``--no-compare`` skips
@@ -59,6 +59,7 @@ byte identical between identical runs.  Progress (simulate, plots, write) is dra
 only when it is a terminal and ``--quiet`` is not given.
 """
 
+import argparse
 import contextlib
 import hashlib
 import json
@@ -67,9 +68,11 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from pathlib import Path
 
 from synth import __version__
+from synth.certify.network import NETWORK_METHODS
 from synth.cliutil import (
     Parser,
     add_campaign_options,
@@ -83,7 +86,6 @@ from synth.cliutil import (
 )
 from synth.exceptions import InputError
 from synth.fileio import TEMP_PREFIX, atomic_open, dumps_json
-from synth.netcert import NETWORK_METHODS
 from synth.progress import progress_for
 
 from .exceptions import SimulationError
@@ -101,7 +103,7 @@ _count = positive_int
 _seed = nonnegative_int
 
 
-def get_parser():
+def get_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="sim-validate", description="Exact closed-loop simulation of "
                      "observer-based leader-following consensus under asynchronous sampling.")
     sub = parser.add_subparsers(dest="command", parser_class=_Parser, metavar="COMMAND")
@@ -195,7 +197,7 @@ def _bound_check(sc, result):
 
 def _cmd_run(args, out):
     from .examples import resolve_scenario, scenario_names
-    from .robot_scenarios import robot_scenario_names
+    from .robots.examples import robot_scenario_names
     from .simulate import simulate
 
     if args.scenario in robot_scenario_names() and args.scenario not in scenario_names():
@@ -236,7 +238,7 @@ def _cmd_run(args, out):
             summary["collision"] = collision
         timing["bound_2_23"] = time.perf_counter() - start
         if collision is not None:
-            from .tube_check import collision_tube
+            from .checks.tube import collision_tube
 
             progress.status("collision tube certificate")
             start = time.perf_counter()
@@ -507,8 +509,8 @@ _LIMIT_RTOL = 1e-9
 def _cmd_run_robots(args, out):
     """``run`` for the unicycle scenarios of Chapter 4 (:mod:`sim_validate.robots`)."""
     from .plots import write_robot_plots
-    from .robot_scenarios import ROBOT_SCENARIOS, load_robot_scenario
     from .robots import compare_collision_modes, extra_path_length, simulate_robots
+    from .robots.examples import ROBOT_SCENARIOS, load_robot_scenario
 
     if args.method is not None:
         raise InputError(f"--method does not apply to {args.scenario}: the robot loop is "
@@ -826,7 +828,7 @@ def _validate_on(engine, args, network, gains, sampling, directory, out):
 def _cmd_validate_switching(args, graphs, out):
     """``validate`` on a switching set: the certificate of :mod:`synth.switched`, then seeded
     runs with switching signals of the given average dwell time, each checked against the
-    certified envelope (:mod:`sim_validate.switch_check`)."""
+    certified envelope (:mod:`sim_validate.checks.switching`)."""
     from synth.switched import certify_switching
 
     for option, value in (("--scheduler", args.scheduler), ("--out", args.out),
@@ -835,7 +837,7 @@ def _cmd_validate_switching(args, graphs, out):
             raise InputError(f"{option} applies to one graph; a switching set is validated "
                              "in this process")
 
-    from .switch_check import validate_switching
+    from .checks.switching import validate_switching
 
     networks = [net for net, _ in graphs]
     sampling = _validate_sampling(args, graphs)
@@ -943,7 +945,7 @@ def _format_validate(d, sampling):
 
 def _cmd_examples(args, out):
     from .examples import load_example_scenario, scenario_names, scenario_text
-    from .robot_scenarios import ROBOT_SCENARIOS, robot_scenario_text
+    from .robots.examples import ROBOT_SCENARIOS, robot_scenario_text
 
     if args.name in ROBOT_SCENARIOS and args.name not in scenario_names():
         out.write(robot_scenario_text(args.name))
@@ -970,7 +972,7 @@ def _cmd_examples(args, out):
     return 0
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """Run ``sim-validate`` and return the exit status."""
     args = get_parser().parse_args(argv)
     return run_main("sim-validate", args.handler, args)

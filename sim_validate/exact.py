@@ -58,11 +58,19 @@ tracking error at a few ulps of ``|x_0|``, which the output ``x_i - x_0`` (forme
 absolute states) could not resolve anyway.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["phi_functions", "phi_functions_array", "ExactLog", "run_exact",
+if TYPE_CHECKING:
+    from .model import LoopModel
+
+__all__ = ["phi_functions", "phi_functions_array", "flow_coefficients", "ExactLog", "run_exact",
            "DIVERGENCE_FACTOR"]
 
 #: A state whose magnitude exceeds this multiple of the initial scale is declared diverged.
@@ -120,7 +128,7 @@ def _phi_recurrence(z, em1, ez):
     return ez, p1, p2, p3, p4
 
 
-def phi_functions_array(z):
+def phi_functions_array(z: ArrayLike) -> tuple[NDArray[np.float64], ...]:
     """``(e^z, φ_1(z), φ_2(z), φ_3(z), φ_4(z))``, ``φ_k(z) = Σ_n z^n/(n+k)!``, for ``z <= 0``.
 
     The exponential-integrator functions of the exact flow, ``I_k(s) = s^k φ_k(-2θs)`` in the
@@ -159,7 +167,7 @@ def phi_functions_array(z):
     return tuple(np.where(small, a, b) for a, b in zip(series, recurrence))
 
 
-def phi_functions(z):
+def phi_functions(z: float) -> tuple[float, float, float, float, float]:
     """:func:`phi_functions_array` at one real ``z <= 0``, in Python floats (``math`` functions).
 
     The same two formulas, without NumPy's per-call overhead: :func:`run_exact` calls it about
@@ -177,6 +185,92 @@ def phi_functions(z):
     return _phi_recurrence(z, math.expm1(z), math.exp(z))
 
 
+def _observer_terms(s, phi, theta):
+    """``(c_rv, c_rp, c_vp, q)`` of the observer flow from ``phi = (e^z, φ_1, ..., φ_4)``:
+    ``r̂'(s) = r̂' + c_rv v̂' + c_rp p``, ``v̂'(s) = v̂' + c_vp p``, ``p(s) = q p``."""
+    q, p1, p2 = phi[0], phi[1], phi[2]
+    I1, I2 = s * p1, s * s * p2
+    th2 = theta * theta
+    return s, -(2 * theta * I1 + th2 * I2), -th2 * I1, q  # P, V, R rows of the module notes
+
+
+def _flow_terms(s, phi, theta, a_gain, b_gain):
+    """The exact flow over a step ``s`` (float or array) from ``phi`` at ``z = -2θs``.
+
+    Returns ``(rows, link)``: ``rows`` are the two rows of the (2, 5) map of a follower's
+    ``[r', v', R, V, P]`` to ``[r'(s), v'(s)]`` (the closed form of the module notes with
+    ``I_k = s^k φ_k``, ``a_gain = c̄λ²``, ``b_gain = 2c̄λ``); ``link`` is the
+    ``(c_rv, c_rp, c_vp, q)`` of :func:`_observer_terms` (which also carries the aggregate
+    ``(R, V, P)``).
+    """
+    q, p1, p2, p3, p4 = phi
+    ss = s * s
+    sss = ss * s
+    I2, I3, I4 = ss * p2, sss * p3, sss * s * p4
+    th2 = theta * theta
+    rows = ((1.0, s, -a_gain * ss / 2, -a_gain * sss / 6 - b_gain * ss / 2,
+             a_gain * (2 * theta * I3 + th2 * I4) + b_gain * th2 * I3),   # r'(s)
+            (0.0, 1.0, -a_gain * s, -a_gain * ss / 2 - b_gain * s,
+             a_gain * (2 * theta * I2 + th2 * I3) + b_gain * th2 * I2))   # v'(s)
+    return rows, _observer_terms(s, phi, theta)
+
+
+def flow_coefficients(s: float | ArrayLike, theta: float, a_gain: float,
+                      b_gain: float) -> tuple[NDArray[np.float64], tuple[Any, Any, Any, Any]]:
+    """The exact flow of the module notes over a step ``s``, as coefficients.
+
+    .. math::
+
+        \\begin{bmatrix} r'(s) \\\\ v'(s) \\end{bmatrix} = C(s)
+        \\begin{bmatrix} r' & v' & R & V & P \\end{bmatrix}^T, \\qquad
+        C(s) = \\begin{bmatrix}
+        1 & s & -a s^2/2 & -a s^3/6 - b s^2/2 & a (2θ I_3 + θ^2 I_4) + b θ^2 I_3 \\\\
+        0 & 1 & -a s & -a s^2/2 - b s & a (2θ I_2 + θ^2 I_3) + b θ^2 I_2
+        \\end{bmatrix}
+
+    with ``a = c̄λ²``, ``b = 2c̄λ`` and ``I_k = s^k φ_k(-2θs)``; an observer (or an aggregate)
+    ``[r̂', v̂', p]`` goes to ``[r̂' + c_rv v̂' + c_rp p, v̂' + c_vp p, q p]`` with
+    ``c_rv = s``, ``c_rp = -(2θ I_1 + θ² I_2)``, ``c_vp = -θ² I_1``, ``q = e^{-2θs}``.
+    The one closed form of the exact flow: :func:`run_exact`'s outputs, the fast repulsive
+    loop of :mod:`sim_validate.collision` and the tests use it.
+
+    Parameters
+    ----------
+    s : float or array_like, shape (K,)
+        Step(s), ``s >= 0``.  A scalar is evaluated with :func:`phi_functions` (Python
+        floats), an array with :func:`phi_functions_array`.
+    theta, a_gain, b_gain : float
+        ``θ``, ``c̄λ²`` and ``2c̄λ``.
+
+    Returns
+    -------
+    C : ndarray, shape (2, 5) or (K, 2, 5)
+    link : tuple of four floats or ndarray, shape (K,)
+        ``(c_rv, c_rp, c_vp, q)``.
+
+    References
+    ----------
+    Ajwad (2020), the loop (2.17)–(2.19) / (3.5)–(3.7) between two sampling events.
+
+    Examples
+    --------
+    >>> C, (c_rv, c_rp, c_vp, q) = flow_coefficients(0.1, 10.0, 0.36, 1.2)
+    >>> Cs, link = flow_coefficients(np.array([0.1, 0.0]), 10.0, 0.36, 1.2)
+    >>> bool(np.allclose(Cs[0], C) and np.allclose(Cs[1], [[1, 0, 0, 0, 0], [0, 1, 0, 0, 0]]))
+    True
+    >>> bool(np.isclose(q, np.exp(-2.0)) and np.isclose(link[3][0], q))
+    True
+    """
+    if isinstance(s, float) or np.ndim(s) == 0:
+        s = float(s)  # type: ignore[arg-type]  # a 0-d array or a NumPy scalar
+        rows, link = _flow_terms(s, phi_functions(-2.0 * theta * s), theta, a_gain, b_gain)
+        return np.array(rows), link
+    s = np.asarray(s, dtype=float)
+    rows, link = _flow_terms(s, phi_functions_array(-2.0 * theta * s), theta, a_gain, b_gain)
+    C = np.stack([np.stack(np.broadcast_arrays(*row), -1) for row in rows], axis=1)
+    return C, link
+
+
 class ExactLog:
     """Post-event states logged by :func:`run_exact` for one spatial component.
 
@@ -189,7 +283,9 @@ class ExactLog:
     diverged_at : float or None
     """
 
-    def __init__(self, agent_t, agent_state, link_t, link_state, diverged_at):
+    def __init__(self, agent_t: list[NDArray[np.float64]],
+                 agent_state: list[NDArray[np.float64]], link_t: list[NDArray[np.float64]],
+                 link_state: list[NDArray[np.float64]], diverged_at: float | None) -> None:
         self.agent_t = agent_t
         self.agent_state = agent_state
         self.link_t = link_t
@@ -198,28 +294,23 @@ class ExactLog:
 
 
 def _agent_flow(state, s, theta, lam, cbar):
-    """Vectorised exact flow of follower states ``[r, v, R, V, P]`` (shape (K, 5)) over ``s``."""
+    """Vectorised exact flow of follower states ``[r, v, R, V, P]`` (shape (K, 5)) over ``s``
+    (:func:`flow_coefficients`)."""
     r, v, R, V, P = state.T
-    q, p1, p2, p3, p4 = phi_functions_array(-2.0 * theta * s)
-    I1, I2, I3, I4 = s * p1, s**2 * p2, s**3 * p3, s**4 * p4
-    a, b = cbar * lam * lam, 2.0 * cbar * lam
-    th2 = theta * theta
-    v_new = v - a * (R * s + V * s * s / 2 - (2 * theta * I2 + th2 * I3) * P) \
-        - b * (V * s - th2 * I2 * P)
-    r_new = r + v * s - a * (R * s * s / 2 + V * s**3 / 6 - (2 * theta * I3 + th2 * I4) * P) \
-        - b * (V * s * s / 2 - th2 * I3 * P)
-    R_new = R + s * V - (2 * theta * I1 + th2 * I2) * P
-    V_new = V - th2 * I1 * P
-    return np.stack([r_new, v_new, R_new, V_new, q * P], axis=1)
+    phi = phi_functions_array(-2.0 * theta * s)
+    rows, (c_rv, c_rp, c_vp, q) = _flow_terms(s, phi, theta, cbar * lam * lam, 2.0 * cbar * lam)
+    (_, c_r_v, c_r_R, c_r_V, c_r_P), (_, _, c_v_R, c_v_V, c_v_P) = rows
+    return np.stack([r + c_r_v * v + c_r_R * R + c_r_V * V + c_r_P * P,
+                     v + c_v_R * R + c_v_V * V + c_v_P * P,
+                     R + c_rv * V + c_rp * P, V + c_vp * P, q * P], axis=1)
 
 
 def _link_flow(state, s, theta):
-    """Vectorised exact flow of link states ``[r̂, v̂, p]`` (shape (K, 3)) over ``s``."""
+    """Vectorised exact flow of link states ``[r̂, v̂, p]`` (shape (K, 3)) over ``s``
+    (:func:`flow_coefficients`)."""
     rh, vh, p = state.T
-    q, p1, p2, _, _ = phi_functions_array(-2.0 * theta * s)
-    I1, I2 = s * p1, s**2 * p2
-    return np.stack([rh + s * vh - (2 * theta * I1 + theta * theta * I2) * p,
-                     vh - theta * theta * I1 * p, q * p], axis=1)
+    c_rv, c_rp, c_vp, q = _observer_terms(s, phi_functions_array(-2.0 * theta * s), theta)
+    return np.stack([rh + c_rv * vh + c_rp * p, vh + c_vp * p, q * p], axis=1)
 
 
 def reconstruct(times, log_t, log_state, flow):
@@ -230,79 +321,73 @@ def reconstruct(times, log_t, log_state, flow):
     return flow(log_state[idx], s)
 
 
-def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, limit,
-              leader_switch=None):
-    """Propagate one spatial component exactly through all sampling events.
+# ======================================================= run_exact: the per-event propagation
+class _Component:
+    """The state :func:`run_exact` propagates for one spatial component, in Python lists (the
+    per-event updates are scalar): per follower ``i`` its time ``at``, ``[r', v']`` (``ar``,
+    ``av``) and aggregate ``(R, V, P)`` (``aR``, ``aV``, ``aP``); per link ``k`` its time
+    ``lt`` and observer ``[r̂', v̂', p]`` (``lr``, ``lv``, ``lp``); the logs; and per follower
+    the ``(link, weight)`` of its links active in the current topology and the countdown of
+    samples to the next re-summation of its aggregate."""
 
-    What is propagated: per follower ``[r', v']`` and its aggregate ``(R, V, P)``, per link the
-    observer ``[r̂', v̂', p]``, each at its own time and brought to an event's time when the
-    event involves it.  The aggregate of a follower is re-summed from its links' states every
-    :data:`_RESUM_ROUNDS` rounds of its samples, so that it carries no rounding from earlier
-    than that (see "No drift" in the module notes).
+    def __init__(self, model, agent0, link0):
+        N, L = model.N, model.n_links
+        self.recv = [int(i) - 1 for i in model.receivers]
+        self.send = [int(j) for j in model.senders]
+        self.ar = [float(x) for x in agent0[:, 0]]
+        self.av = [float(x) for x in agent0[:, 1]]
+        self.at = [0.0] * N
+        self.aR, self.aV, self.aP = [0.0] * N, [0.0] * N, [0.0] * N
+        self.lr = [float(x) for x in link0[:, 0]]
+        self.lv = [float(x) for x in link0[:, 1]]
+        self.lp = [0.0] * L
+        self.lt = [0.0] * L
+        self.agent_log = [[] for _ in range(N)]
+        self.link_log = [[] for _ in range(L)]
+        for k in range(L):
+            self.link_log[k].extend((0.0, self.lr[k], self.lv[k], 0.0))
+        self.link_of_agent = [[] for _ in range(N)]
+        for k in range(L):
+            self.link_of_agent[self.recv[k]].append(k)
+        self.active_links = [[] for _ in range(N)]
+        self.resum_period = [0] * N
+        self.until_resum = [0] * N
 
-    Parameters
-    ----------
-    model : LoopModel
-    events_t, events_link : ndarray
-        Sampling events sorted by time (link indices into ``model.links``).
-    segments : list of (t_start, mode, first_event, end_event)
-        Topology segments; ``t_start = 0`` for the first.  Events ``first..end-1`` fall in it.
-    leader_r : ndarray, shape (E,)
-        The leader's position (this component) at every event time (used for leader links).
-    agent0 : ndarray, shape (N, 2)
-        Initial ``[r', v']`` of the followers (formation coordinates).
-    link0 : ndarray, shape (L, 2)
-        Initial ``[r̂', v̂']`` of every link.
-    limit : float
-        Divergence threshold on ``|r'|``, ``|v'|``.
-    leader_switch : list of (float, float), optional
-        The leader's ``(r, v)`` (this component) at each segment start (switching only).
+    def log_agent(self, i):
+        self.agent_log[i].extend((self.at[i], self.ar[i], self.av[i], self.aR[i], self.aV[i],
+                                  self.aP[i]))
 
-    Returns
-    -------
-    ExactLog
+    def result(self, diverged_at):
+        agent_rows = [np.array(log, dtype=float).reshape(-1, 6) for log in self.agent_log]
+        link_rows = [np.array(log, dtype=float).reshape(-1, 4) for log in self.link_log]
+        return ExactLog([rows[:, 0].copy() for rows in agent_rows],
+                        [rows[:, 1:].copy() for rows in agent_rows],
+                        [rows[:, 0].copy() for rows in link_rows],
+                        [rows[:, 1:].copy() for rows in link_rows], diverged_at)
+
+
+def _closed_form_steps(st, theta, lam, cbar):
+    """``(advance_agent, sender_position, advance_link)``: the exact flow of the module notes
+    applied in place to the lists of ``st`` (a :class:`_Component`).
+
+    A deliberate second implementation of :func:`flow_coefficients` and of the φ_k of
+    :func:`_phi_series` / :func:`_phi_recurrence`: each step runs about once per sampling
+    event, and a function call there costs 7-9 % of a whole run (measured on the default
+    example and on a random N = 100 graph); evaluating every step beforehand with
+    :func:`phi_functions_array` was 1.5 to 2 times slower, and so was, by about 20 %, computing
+    the steps of a whole topology segment from the event structure first and all their
+    coefficients in one vectorised call (bit-identical, but the conversion to Python floats
+    costs more than the φ_k it saves).  tests/sim_validate/test_exact.py
+    ties the inlined coefficients to _phi_series literal by literal, and the test suite the
+    states to :func:`flow_coefficients` (through the outputs).
     """
-    g = model.gains
-    theta, lam, cbar = float(g.theta), float(g.lam), float(g.cbar)
+    ar, av, at, aR, aV, aP = st.ar, st.av, st.at, st.aR, st.aV, st.aP
+    lr, lv, lp, lt = st.lr, st.lv, st.lp, st.lt
     a_gain, b_gain = cbar * lam * lam, 2.0 * cbar * lam
     two_theta, th2 = 2.0 * theta, theta * theta
-    N, L = model.N, model.n_links
-    recv = [int(i) - 1 for i in model.receivers]
-    send = [int(j) for j in model.senders]
-    ar = [float(x) for x in agent0[:, 0]]
-    av = [float(x) for x in agent0[:, 1]]
-    at = [0.0] * N
-    lr = [float(x) for x in link0[:, 0]]
-    lv = [float(x) for x in link0[:, 1]]
-    lp = [0.0] * L
-    lt = [0.0] * L
-    agent_log = [[] for _ in range(N)]
-    link_log = [[] for _ in range(L)]
-    link_of_agent = [[] for _ in range(N)]
-    for k in range(L):
-        link_of_agent[recv[k]].append(k)
-    # per follower: ``(link, weight)`` of its links active in the current topology, and the
-    # events (its samples) between two re-summations of its aggregate and left until the next
-    active_links = [[] for _ in range(N)]
-    resum_period = [0] * N
-    until_resum = [0] * N
-    aR = [0.0] * N
-    aV = [0.0] * N
-    aP = [0.0] * N
-    times = events_t.tolist()
-    elinks = events_link.tolist()
-    lead = leader_r.tolist()
-    diverged_at = None
-
     expm1, exp = math.expm1, math.exp
     c3 = 1.0 / 6.0
 
-    # A deliberate second implementation: advance_agent, sender_position and advance_link
-    # inline the φ_k of _phi_series / _phi_recurrence (the formulas of phi_functions), each
-    # runs about once per sampling event and a function call there costs 7-9 % of a whole run
-    # (measured on the default example and on a random N = 100 graph); evaluating every step
-    # beforehand with phi_functions_array was 1.5 to 2 times slower.  tests/sim_validate/
-    # test_exact.py ties the inlined coefficients to _phi_series literal by literal.
     def advance_agent(i, t):
         s = t - at[i]
         if s <= 0.0:
@@ -380,16 +465,6 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
                                              - (two_theta * I3 + th2 * I4) * P) \
             - b_gain * (V * ss * 0.5 - th2 * I3 * P)
 
-    def resum_aggregate(i, t):
-        """``(R, V, P)`` of follower ``i`` afresh from its active links, brought to ``t``."""
-        R = V = P = 0.0
-        for k, wk in active_links[i]:
-            advance_link(k, t)
-            R += wk * lr[k]
-            V += wk * lv[k]
-            P += wk * lp[k]
-        aR[i], aV[i], aP[i] = R, V, P
-
     def advance_link(k, t):
         s = t - lt[k]
         if s <= 0.0:
@@ -422,73 +497,139 @@ def run_exact(model, events_t, events_link, segments, leader_r, agent0, link0, l
         lp[k] = q * p
         lt[k] = t
 
-    def log_agent(i):
-        agent_log[i].extend((at[i], ar[i], av[i], aR[i], aV[i], aP[i]))
+    return advance_agent, sender_position, advance_link
 
+
+def _resum_aggregate(st, advance_link, i, t):
+    """``(R, V, P)`` of follower ``i`` afresh from its active links, brought to ``t``."""
+    lr, lv, lp = st.lr, st.lv, st.lp
+    R = V = P = 0.0
+    for k, wk in st.active_links[i]:
+        advance_link(k, t)
+        R += wk * lr[k]
+        V += wk * lv[k]
+        P += wk * lp[k]
+    st.aR[i], st.aV[i], st.aP[i] = R, V, P
+
+
+def _switch_topology(st, steps, model, t, active, previous, leader_switch, seg_index):
+    """Bring every agent and link to the switching instant ``t`` and start the links that
+    become active from the sender's own estimate (Assumption 27 needs ``x̂_jj(t_l)``); a
+    leader link starts from the leader's ``leader_switch[seg_index]``."""
+    advance_agent, _, advance_link = steps
+    lr, lv, lp = st.lr, st.lv, st.lp
+    for i in range(len(st.ar)):
+        advance_agent(i, t)
+    for k in range(len(lr)):
+        advance_link(k, t)
+    for k in range(len(lr)):
+        if active[k] and not previous[k]:
+            j = st.send[k]
+            if j == 0:
+                # the leader sends its own state (f_0 = 0: primed = true state)
+                lr[k], lv[k] = leader_switch[seg_index]
+            else:
+                self_link = model.index[(j, j)]
+                lr[k], lv[k] = lr[self_link], lv[self_link]
+            lp[k] = 0.0
+            st.link_log[k].extend((t, lr[k], lv[k], lp[k]))
+
+
+def _start_segment(st, advance_link, w, active, t):
+    """The aggregates of every follower with this topology's weights ``w``, from the link
+    states at the segment start ``t``, and the re-summation countdowns."""
+    for i in range(len(st.ar)):
+        st.active_links[i] = [(k, w[k]) for k in st.link_of_agent[i] if active[k]]
+        st.resum_period[i] = st.until_resum[i] = _RESUM_ROUNDS * len(st.active_links[i])
+        _resum_aggregate(st, advance_link, i, t)
+        st.log_agent(i)
+
+
+def _segment_events(st, steps, w, times, elinks, lead, first, end, limit):
+    """Process the events ``first..end-1`` of one topology segment (the hot loop of
+    :func:`run_exact`); returns the time of divergence, or None."""
+    advance_agent, sender_position, advance_link = steps
+    recv, send = st.recv, st.send
+    ar, av, at, aR, aV, aP = st.ar, st.av, st.at, st.aR, st.aV, st.aP
+    lr, lv, lp = st.lr, st.lv, st.lp
+    until_resum, resum_period = st.until_resum, st.resum_period
+    agent_log, link_log = st.agent_log, st.link_log
+    for e in range(first, end):
+        t = times[e]
+        k = elinks[e]
+        i = recv[k]
+        j = send[k]
+        advance_agent(i, t)
+        advance_link(k, t)
+        if j == 0:
+            rj = lead[e]
+        elif j - 1 == i:
+            rj = ar[i]
+        else:
+            rj = sender_position(j - 1, t)
+        p_new = lr[k] - rj
+        aP[i] += w[k] * (p_new - lp[k])
+        lp[k] = p_new
+        until_resum[i] -= 1
+        if not until_resum[i]:
+            until_resum[i] = resum_period[i]
+            _resum_aggregate(st, advance_link, i, t)
+        agent_log[i].extend((at[i], ar[i], av[i], aR[i], aV[i], aP[i]))
+        link_log[k].extend((t, lr[k], lv[k], p_new))
+        if not (abs(ar[i]) < limit and abs(av[i]) < limit):
+            return t
+    return None
+
+
+def run_exact(model: LoopModel, events_t: NDArray[np.float64], events_link: NDArray[np.int64],
+              segments: Sequence[tuple[float, int, int, int]], leader_r: NDArray[np.float64],
+              agent0: NDArray[np.float64], link0: NDArray[np.float64], limit: float,
+              leader_switch: Sequence[tuple[float, float]] | None = None) -> ExactLog:
+    """Propagate one spatial component exactly through all sampling events.
+
+    What is propagated: per follower ``[r', v']`` and its aggregate ``(R, V, P)``, per link the
+    observer ``[r̂', v̂', p]``, each at its own time and brought to an event's time when the
+    event involves it.  The aggregate of a follower is re-summed from its links' states every
+    :data:`_RESUM_ROUNDS` rounds of its samples, so that it carries no rounding from earlier
+    than that (see "No drift" in the module notes).
+
+    Parameters
+    ----------
+    model : LoopModel
+    events_t, events_link : ndarray
+        Sampling events sorted by time (link indices into ``model.links``).
+    segments : list of (t_start, mode, first_event, end_event)
+        Topology segments; ``t_start = 0`` for the first.  Events ``first..end-1`` fall in it.
+    leader_r : ndarray, shape (E,)
+        The leader's position (this component) at every event time (used for leader links).
+    agent0 : ndarray, shape (N, 2)
+        Initial ``[r', v']`` of the followers (formation coordinates).
+    link0 : ndarray, shape (L, 2)
+        Initial ``[r̂', v̂']`` of every link.
+    limit : float
+        Divergence threshold on ``|r'|``, ``|v'|``.
+    leader_switch : list of (float, float), optional
+        The leader's ``(r, v)`` (this component) at each segment start (switching only).
+
+    Returns
+    -------
+    ExactLog
+    """
+    g = model.gains
+    st = _Component(model, agent0, link0)
+    steps = _closed_form_steps(st, float(g.theta), float(g.lam), float(g.cbar))
+    times, elinks, lead = events_t.tolist(), events_link.tolist(), leader_r.tolist()
+    diverged_at = None
     prev_mode = segments[0][1]
-    for k in range(L):
-        link_log[k].extend((0.0, lr[k], lv[k], 0.0))
     for seg_index, (seg_start, mode, first, end) in enumerate(segments):
         w = model.weights[mode].tolist()
         active = model.active[mode].tolist()
         if seg_start > 0.0:
-            # bring everything to the switching instant (Assumption 27 needs x̂_jj(t_l))
-            for i in range(N):
-                advance_agent(i, seg_start)
-            for k in range(L):
-                advance_link(k, seg_start)
-            previous = model.active[prev_mode].tolist()
-            for k in range(L):
-                if active[k] and not previous[k]:
-                    j = send[k]
-                    if j == 0:
-                        # the leader sends its own state (f_0 = 0: primed = true state)
-                        lr[k], lv[k] = leader_switch[seg_index]
-                    else:
-                        self_link = model.index[(j, j)]
-                        lr[k], lv[k] = lr[self_link], lv[self_link]
-                    lp[k] = 0.0
-                    link_log[k].extend((seg_start, lr[k], lv[k], lp[k]))
-        # aggregates with this topology's weights, from link states at the segment start
-        for i in range(N):
-            active_links[i] = [(k, w[k]) for k in link_of_agent[i] if active[k]]
-            resum_period[i] = until_resum[i] = _RESUM_ROUNDS * len(active_links[i])
-            resum_aggregate(i, seg_start)
-            log_agent(i)
-        for e in range(first, end):
-            t = times[e]
-            k = elinks[e]
-            i = recv[k]
-            j = send[k]
-            advance_agent(i, t)
-            advance_link(k, t)
-            if j == 0:
-                rj = lead[e]
-            elif j - 1 == i:
-                rj = ar[i]
-            else:
-                rj = sender_position(j - 1, t)
-            p_new = lr[k] - rj
-            aP[i] += w[k] * (p_new - lp[k])
-            lp[k] = p_new
-            until_resum[i] -= 1
-            if not until_resum[i]:
-                until_resum[i] = resum_period[i]
-                resum_aggregate(i, t)
-            log_agent(i)
-            link_log[k].extend((t, lr[k], lv[k], p_new))
-            if not (abs(ar[i]) < limit and abs(av[i]) < limit):
-                diverged_at = t
-                break
+            _switch_topology(st, steps, model, seg_start, active,
+                             model.active[prev_mode].tolist(), leader_switch, seg_index)
+        _start_segment(st, steps[2], w, active, seg_start)
+        diverged_at = _segment_events(st, steps, w, times, elinks, lead, first, end, limit)
         if diverged_at is not None:
             break
         prev_mode = mode
-
-    agent_rows = [np.array(log, dtype=float).reshape(-1, 6) for log in agent_log]
-    link_rows = [np.array(log, dtype=float).reshape(-1, 4) for log in link_log]
-    agent_t = [rows[:, 0].copy() for rows in agent_rows]
-    agent_state = [rows[:, 1:].copy() for rows in agent_rows]
-    link_t = [rows[:, 0].copy() for rows in link_rows]
-    link_state = [rows[:, 1:].copy() for rows in link_rows]
-    return ExactLog(agent_t, agent_state, link_t, link_state, diverged_at)
-
+    return st.result(diverged_at)

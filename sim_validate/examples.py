@@ -11,7 +11,7 @@ from importlib import resources
 from synth.graph import parse_text
 
 from .exceptions import ScenarioError
-from .scenario import parse_scenario
+from .scenario import Scenario, parse_scenario
 
 __all__ = ["scenario_names", "scenario_text", "load_example_scenario", "resolve_scenario"]
 
@@ -20,7 +20,7 @@ def _folder():
     return resources.files("sim_validate").joinpath("data", "scenarios")
 
 
-def scenario_names():
+def scenario_names() -> list[str]:
     """Names of the embedded scenarios, in natural order (figure 2.8 before 2.10, then by
     variant: ``thesis-fig-3.20-square-static`` before ``...-square-static-no-repulsion``)."""
     names = [p.name[:-5] for p in _folder().iterdir() if p.name.endswith(".yaml")]
@@ -32,21 +32,21 @@ def scenario_names():
     return sorted(names, key=key)
 
 
-def scenario_text(name):
+def scenario_text(name: str) -> str:
     """The YAML text of embedded scenario ``name``."""
     if name not in scenario_names():
         raise ScenarioError(f"unknown scenario {name!r} (known: {', '.join(scenario_names())})")
     return _folder().joinpath(f"{name}.yaml").read_text(encoding="utf-8")
 
 
-def load_example_scenario(name, seed=None):
+def load_example_scenario(name: str, seed: int | None = None) -> Scenario:
     """Load the embedded scenario ``name`` as a :class:`~sim_validate.scenario.Scenario`."""
     text = scenario_text(name)
     return parse_scenario(parse_text(text, f"{name}.yaml"), source=f"scenario {name}",
                           name=name, seed=seed)
 
 
-def resolve_scenario(spec, seed=None):
+def resolve_scenario(spec: str, seed: int | None = None) -> Scenario:
     """A scenario file path or an embedded scenario name (``seed``: see load_scenario)."""
     from pathlib import Path
 
@@ -57,7 +57,7 @@ def resolve_scenario(spec, seed=None):
     path = Path(spec)
     if path.exists() or path.suffix.lower() in (".yaml", ".yml", ".json"):
         return load_scenario(path, seed)
-    from .robot_scenarios import robot_scenario_names
+    from .robots.examples import robot_scenario_names
 
     raise ScenarioError(f"{spec}: neither a scenario file nor an embedded scenario "
                         f"(known: {', '.join(scenario_names() + robot_scenario_names())})")

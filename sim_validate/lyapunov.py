@@ -21,25 +21,31 @@ For a simulated run this module evaluates, at every output instant,
 constants a :class:`synth.theorem24.Theorem24Result` reports.
 """
 
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from synth.riccati import observer_controller_matrices
-from synth.theorem24 import gain_quantities
+from synth.theorem24 import Theorem24Result, gain_quantities
+
+from .model import Gains
+from .result import SimulationResult
 
 __all__ = ["LyapunovSeries", "lyapunov_series", "bound_2_23", "bound_constants", "BoundCheck",
            "control_inputs", "delay_integral"]
 
 
-def control_inputs(result):
+def control_inputs(result: SimulationResult) -> NDArray[np.float64]:
     """``ũ_i = u_i - ḟ_{i,v}`` of every follower at the output instants, shape (K, N, m).
 
     From (3.7): ``ũ_i = -c̄ Σ_l w_l (λ² (r̂_l - f_{j,r}) + 2 λ (v̂_l - f_{j,v}))`` over the links
     ``l = (i, j)`` with their current weights (``f_0 = 0``).
 
     A deliberate second implementation of the control law, vectorised over the output
-    instants of a result (the certified loop's is :func:`synth.sampled.consensus_loop`);
+    instants of a result (the certified loop's is :func:`synth.certify.loop.consensus_loop`);
     ``tests/test_one_model.py`` ties the two (relative 1e-12).
     """
     model = result.model
@@ -59,7 +65,7 @@ def control_inputs(result):
     rel_v = np.nan_to_num(result.v_hat - fv)
     terms = w[:, :, None] * (g.lam**2 * rel_r + 2 * g.lam * rel_v)
     u = np.zeros((K, N, m))
-    np.add.at(u, (slice(None), model.receivers - 1), terms)
+    np.add.at(u, (slice(None), model.receivers - 1), terms)  # type: ignore[arg-type]  # stub
     return -g.cbar * u
 
 
@@ -78,15 +84,18 @@ class LyapunovSeries:
     tau_M: float
 
     @property
-    def sqrt_Vc(self):
+    def sqrt_Vc(self) -> NDArray[np.float64]:
+        """``sqrt(V̄_c)``."""
         return np.sqrt(self.Vc)
 
     @property
-    def sqrt_Vo(self):
+    def sqrt_Vo(self) -> NDArray[np.float64]:
+        """``sqrt(V̄_o)``."""
         return np.sqrt(self.Vo)
 
 
-def lyapunov_series(result, omega, tau_M=None):
+def lyapunov_series(result: SimulationResult, omega: NDArray[np.float64] | Sequence[ArrayLike],
+                    tau_M: float | None = None) -> LyapunovSeries:
     """Evaluate (A.4)–(A.6) and their derivatives along ``result``.
 
     Parameters
@@ -148,7 +157,8 @@ def P_quad(M, ar, av, br, bv):
                   axis=-1)
 
 
-def delay_integral(t, f, window):
+def delay_integral(t: NDArray[np.float64], f: NDArray[np.float64],
+                   window: float) -> NDArray[np.float64]:
     """``∫_{t - window}^t f`` on the grid ``t`` (trapezoid, linear interpolation at the left
     end, ``f = 0`` before the first instant).
 
@@ -185,25 +195,28 @@ class BoundCheck:
     observed: np.ndarray
     alpha: float = float("nan")
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
+        """The check as a JSON-ready dict."""
         return {"applies": self.applies, "worst_ratio": self.worst_ratio,
                 "worst_time": self.worst_time, "holds": bool(self.worst_ratio <= 1.0),
                 "alpha": self.alpha}
 
 
-def bound_constants(theorem, gains):
+def bound_constants(theorem: Theorem24Result, gains: Gains) -> dict[str, Any]:
     """What :func:`bound_2_23` needs from a Theorem24Result, as a small picklable dict.
 
     ``omega`` (Ω of the certificate), ``k2`` (A.36), ``l1`` (A.46) and ``applies`` (whether the
     gains satisfy (2.20)–(2.22) with the certificate's constants).
     """
-    return {"omega": np.asarray(theorem.omega.omega, dtype=float),
+    omega: Any = theorem.omega  # a synth.omega result (typed ``object`` there)
+    return {"omega": np.asarray(omega.omega, dtype=float),
             "base": theorem.gain_independent_values, "formulas": theorem.formulas,
             "applies": bool(theorem.is_admissible(float(gains.theta), float(gains.lam),
                                                   float(gains.cbar)))}
 
 
-def bound_2_23(result, theorem):
+def bound_2_23(result: SimulationResult,
+               theorem: Theorem24Result | dict[str, Any]) -> BoundCheck:
     """Check (2.23) along ``result`` with the constants of ``theorem``.
 
     ``theorem`` is a :class:`synth.theorem24.Theorem24Result` or the dict of

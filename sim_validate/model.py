@@ -24,12 +24,14 @@ Semantics (shared by every simulator in this package)
   links that become inactive are no longer used (their observers are frozen).
 """
 
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 import numpy as np
 
+from synth.certify.loop import link_weights
 from synth.exceptions import InputError
-from synth.sampled import link_weights
+from synth.graph import Network
 
 __all__ = ["Gains", "LoopModel", "links_and_weights"]
 
@@ -42,20 +44,21 @@ class Gains:
     lam: float
     cbar: float
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         for name, value in (("theta", self.theta), ("lambda", self.lam), ("cbar", self.cbar)):
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating)):
                 raise InputError(f"gain {name} must be a number, got {value!r}")
             if not np.isfinite(value) or value <= 0:
                 raise InputError(f"gain {name} must be finite and > 0, got {value!r}")
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, float]:
+        """``{"theta", "lambda", "cbar"}`` as floats."""
         return {"theta": float(self.theta), "lambda": float(self.lam), "cbar": float(self.cbar)}
 
 
-def links_and_weights(network):
+def links_and_weights(network: Network) -> dict[tuple[int, int], float]:
     """The links of ``network`` with their weights ``w_l`` (see the module notes); the same
-    table as :func:`synth.sampled.link_weights`, which the certificates use.
+    table as :func:`synth.certify.loop.link_weights`, which the certificates use.
 
     Returns
     -------
@@ -85,7 +88,7 @@ class LoopModel:
     receivers, senders : ndarray of int, shape (n_links,)
     """
 
-    def __init__(self, networks, gains):
+    def __init__(self, networks: Iterable[Network], gains: Gains) -> None:
         networks = list(networks)
         if not networks:
             raise InputError("no network given")
@@ -109,13 +112,15 @@ class LoopModel:
         self.senders = np.array([j for _, j in self.links], dtype=np.int64)
 
     @property
-    def n_modes(self):
+    def n_modes(self) -> int:
+        """The number of topologies."""
         return len(self.networks)
 
     @property
-    def n_links(self):
+    def n_links(self) -> int:
+        """The number of links (over every topology)."""
         return len(self.links)
 
-    def links_of_mode(self, mode=0):
+    def links_of_mode(self, mode: int = 0) -> list[tuple[int, int]]:
         """The links active in topology ``mode``."""
         return [link for link, on in zip(self.links, self.active[mode]) if on]

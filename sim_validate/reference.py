@@ -11,11 +11,17 @@ acceleration ``extra(t, r, v)`` makes the loop nonlinear (collision avoidance, r
 path is then the only one that applies.
 """
 
+from collections.abc import Callable
+
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp
 
 from .exceptions import DivergenceError
+from .model import LoopModel
 from .result import SimulationResult
+from .scenario import Scenario
+from .schedule import Schedule
 
 __all__ = ["simulate_reference", "RTOL", "ATOL_FACTOR"]
 
@@ -126,7 +132,10 @@ class _Loop:
         return self.pack(r, v, r0, v0, rh, vh, p)
 
 
-def simulate_reference(sc, model, schedule, t_out, extra=None):
+def simulate_reference(
+    sc: Scenario, model: LoopModel, schedule: Schedule, t_out: NDArray[np.float64],
+    extra: Callable[[float, NDArray[np.float64], NDArray[np.float64]], ArrayLike] | None = None,
+) -> SimulationResult:
     """Integrate ``sc`` with ``solve_ivp`` (DOP853, ``rtol = 1e-12``), restarted at events.
 
     Returns
@@ -138,7 +147,7 @@ def simulate_reference(sc, model, schedule, t_out, extra=None):
     from .schedule import event_arrays
 
     loop = _Loop(sc, model, extra)
-    N, m, L = sc.N, sc.m, model.n_links
+    m, L = sc.m, model.n_links
     times, links = event_arrays(model, schedule)
     scale = problem_scale(sc)
     atol = ATOL_FACTOR * scale
@@ -146,11 +155,7 @@ def simulate_reference(sc, model, schedule, t_out, extra=None):
     y = loop.pack(sc.r_init, sc.v_init, sc.leader_r0, sc.leader_v0, sc.rhat_init, sc.vhat_init,
                   np.zeros((L, m)))
     # breakpoints: distinct event times and switching instants
-    switch_t = [] if sc.switching is None else [float(x) for x in sc.switching.times[1:]
-                                                if x < sc.duration]
-    switch_modes = [] if sc.switching is None else [int(x) for x in sc.switching.modes[1:]]
-    if sc.switching is not None:
-        loop.set_mode(int(sc.switching.modes[0]))
+    switch_t, switch_modes = _switchings(sc, loop)
     breaks = np.unique(np.r_[times, switch_t, sc.duration])
     starts = np.searchsorted(times, breaks, side="left")
     ends = np.searchsorted(times, breaks, side="right")
@@ -182,6 +187,23 @@ def simulate_reference(sc, model, schedule, t_out, extra=None):
             next_switch += 1
         if ends[b] > starts[b]:
             y = loop.reset(y, links[starts[b]:ends[b]])
+    return _result(sc, model, loop, schedule, t_out, out, diverged_at)
+
+
+def _switchings(sc, loop):
+    """The switching instants before the end and their modes; ``loop`` starts in σ(0)."""
+    switch_t = [] if sc.switching is None else [float(x) for x in sc.switching.times[1:]
+                                                if x < sc.duration]
+    switch_modes = [] if sc.switching is None else [int(x) for x in sc.switching.modes[1:]]
+    if sc.switching is not None:
+        loop.set_mode(int(sc.switching.modes[0]))
+    return switch_t, switch_modes
+
+
+def _result(sc, model, loop, schedule, t_out, out, diverged_at):
+    """The :class:`SimulationResult` of the integrated states ``out`` at ``t_out`` (the rows
+    up to a divergence; observers of inactive links NaN)."""
+    N, m, L = sc.N, sc.m, model.n_links
     keep = ~np.isnan(out).any(axis=1) if diverged_at is not None else np.ones(t_out.size, bool)
     t_kept = t_out[keep]
     r_all, v_all, rhs_, vhs, ps = [], [], [], [], []

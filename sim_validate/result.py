@@ -1,12 +1,23 @@
 """The result of a simulation: trajectories at the output instants and derived metrics."""
 
+from __future__ import annotations
+
 import csv
 import math
+import os
 from dataclasses import dataclass, field
+from typing import IO, TYPE_CHECKING, Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from synth.fileio import atomic_open
+
+if TYPE_CHECKING:  # for the annotations only: these modules need nothing of this one
+    from .model import LoopModel
+    from .scenario import Scenario
+    from .schedule import Schedule
+    from .switching import SwitchingSignal
 
 __all__ = ["SimulationResult", "RateEstimate", "estimate_decay_rate", "estimate_rates",
            "VIOLATIONS_SHOWN"]
@@ -15,7 +26,7 @@ __all__ = ["SimulationResult", "RateEstimate", "estimate_decay_rate", "estimate_
 VIOLATIONS_SHOWN = 5
 
 
-def estimate_decay_rate(t, error):
+def estimate_decay_rate(t: ArrayLike, error: ArrayLike) -> float:
     """Estimate the exponential decay rate of a positive error signal.
 
     The rate is the negative slope of a least-squares line through ``log(error)`` over the
@@ -65,7 +76,7 @@ class RateEstimate:
     growth_rate: float | None
     reason: str = ""
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """``decay_rate``, ``decay_rate_reason`` (None when defined) and ``growth_rate``."""
         return {"decay_rate": self.decay_rate, "decay_rate_reason": self.reason or None,
                 "growth_rate": self.growth_rate}
@@ -75,7 +86,7 @@ def _log_slope(t, e):
     return float(np.polyfit(t, np.log(e), 1)[0])
 
 
-def estimate_rates(t, error):
+def estimate_rates(t: ArrayLike, error: ArrayLike) -> RateEstimate:
     """Estimate the exponential decay rate, or the growth rate, of a positive error signal.
 
     Decay: the rate of :func:`estimate_decay_rate` (the negative slope of a least-squares line
@@ -159,39 +170,43 @@ class SimulationResult:
         ``"exact"`` or ``"ode"``.
     """
 
-    t: np.ndarray
-    r: np.ndarray
-    v: np.ndarray
-    links: list
-    r_hat: np.ndarray
-    v_hat: np.ndarray
-    predictor: np.ndarray
-    f_r: np.ndarray
-    f_v: np.ndarray
-    u0: np.ndarray
-    schedule: object
+    t: NDArray[np.float64]
+    r: NDArray[np.float64]
+    v: NDArray[np.float64]
+    links: list[tuple[int, int]]
+    r_hat: NDArray[np.float64]
+    v_hat: NDArray[np.float64]
+    predictor: NDArray[np.float64]
+    f_r: NDArray[np.float64]
+    f_v: NDArray[np.float64]
+    u0: NDArray[np.float64]
+    schedule: Schedule | None
     diverged_at: float | None
     method: str
-    scenario: object = None
-    model: object = None
-    switching: object = None
-    packet_loss_violations: list = field(default_factory=list)
+    # set by sim_validate.simulate.simulate on every result it returns
+    scenario: Scenario = None  # type: ignore[assignment]
+    model: LoopModel = None  # type: ignore[assignment]
+    switching: SwitchingSignal | None = None
+    packet_loss_violations: list[Any] = field(default_factory=list)
     seconds: float = 0.0
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
-    def N(self):
+    def N(self) -> int:
+        """The number of followers."""
         return self.r.shape[1] - 1
 
     @property
-    def m(self):
+    def m(self) -> int:
+        """The spatial dimension."""
         return self.r.shape[2]
 
     @property
-    def diverged(self):
+    def diverged(self) -> bool:
+        """Whether the run stopped at a divergence."""
         return self.diverged_at is not None
 
-    def tracking_errors(self, kind="state"):
+    def tracking_errors(self, kind: str = "state") -> NDArray[np.float64]:
         """``||e_i(t)||`` with ``e_i = x_i - f_i - x_0`` (Definition 20 / (3.4)), shape (K, N).
 
         ``kind="position"`` uses positions only, ``"velocity"`` velocities only.
@@ -204,26 +219,26 @@ class SimulationResult:
             return np.linalg.norm(ev, axis=2)
         return np.sqrt(np.sum(er**2, axis=2) + np.sum(ev**2, axis=2))
 
-    def total_tracking_error(self):
+    def total_tracking_error(self) -> NDArray[np.float64]:
         """``Σ_i ||e_i(t)||`` — the left-hand side of (2.23)."""
         return self.tracking_errors().sum(axis=1)
 
-    def estimation_errors(self):
+    def estimation_errors(self) -> NDArray[np.float64]:
         """``||x̂_ij - x_j||`` per link, shape (K, L) (NaN while inactive)."""
         senders = np.array([j for _, j in self.links])
         er = self.r_hat - self.r[:, senders, :]
         ev = self.v_hat - self.v[:, senders, :]
         return np.sqrt(np.sum(er**2, axis=2) + np.sum(ev**2, axis=2))
 
-    def decay_rate(self):
+    def decay_rate(self) -> float:
         """Estimated decay rate of ``Σ ||e_i||`` (see :func:`estimate_decay_rate`)."""
         return estimate_decay_rate(self.t, self.total_tracking_error())
 
-    def rates(self):
+    def rates(self) -> RateEstimate:
         """Decay or growth rate of ``Σ ||e_i||``, never NaN (see :func:`estimate_rates`)."""
         return estimate_rates(self.t, self.total_tracking_error())
 
-    def first_violations(self, count=VIOLATIONS_SHOWN):
+    def first_violations(self, count: int = VIOLATIONS_SHOWN) -> list[dict[str, Any]]:
         """The earliest ``count`` packet-loss violations as JSON-ready dicts.
 
         Each is ``{"link": [i, j], "t": start, "interval": end - start}``: the observer of link
@@ -233,7 +248,7 @@ class SimulationResult:
         return [{"link": [int(x) for x in link], "t": float(start),
                  "interval": float(end - start)} for link, start, end in rows[:count]]
 
-    def summary(self):
+    def summary(self) -> dict[str, Any]:
         """A JSON-ready summary of the run, free of NaN and infinity.
 
         ``decay_rate`` is None when undefined, with ``decay_rate_reason``; ``growth_rate`` is
@@ -271,7 +286,7 @@ class SimulationResult:
             "seconds": self.seconds,
         }
 
-    def write_trajectory_csv(self, path):
+    def write_trajectory_csv(self, path: str | os.PathLike | IO[str]) -> None:
         """Write ``t,agent,r1..rm,v1..vm`` rows (agent 0 = leader) at the output instants.
 
         ``path`` is a file name, written atomically (:func:`synth.fileio.atomic_open`: an

@@ -50,19 +50,27 @@ Keys
     when they disagree, the error names the key that differs).
 """
 
+from __future__ import annotations
+
+import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
+from synth.collision import Assumption40
 from synth.collision import check_radii as _synth_check_radii
 from synth.examples import resolve_graphs
 from synth.exceptions import InputError
-from synth.graph import read_data_file
+from synth.graph import Network, read_data_file
 
 from .exceptions import ScenarioError
 from .model import Gains, LoopModel
+from .schedule import Schedule
 from .signals import Formation, LeaderInput
+from .switching import SwitchingSignal
 
 __all__ = ["Scenario", "load_scenario", "parse_scenario", "random_initial_state", "problem_scale",
            "CollisionSettings", "assumption_40_of", "check_radii"]
@@ -73,7 +81,7 @@ _TOP_KEYS = {"name", "description", "graph", "graphs", "gains", "sampling", "lea
 
 
 # ---------------------------------------------------------------------- the collision section
-def check_radii(R, r):
+def check_radii(R: float, r: float) -> tuple[float, float]:
     """:func:`synth.collision.check_radii` (``R > 2r > 0``, finite numbers; the radii of
     (3.11)), raising :class:`~sim_validate.exceptions.ScenarioError` instead of its
     :class:`~synth.exceptions.InputError` (same message).
@@ -111,9 +119,9 @@ class CollisionSettings:
     r: float
     repulsion: bool = True
     force: bool = False
-    assumption_40: object = None
+    assumption_40: Assumption40 | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         R, r = check_radii(self.R, self.r)
         object.__setattr__(self, "R", R)
         object.__setattr__(self, "r", r)
@@ -123,14 +131,14 @@ class CollisionSettings:
                                     f"{getattr(self, name)!r}")
             object.__setattr__(self, name, bool(getattr(self, name)))
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """A JSON-ready dictionary."""
         return {"R": self.R, "r": self.r, "repulsion": self.repulsion, "force": self.force,
                 "assumption_40": None if self.assumption_40 is None else
                 self.assumption_40.as_dict()}
 
 
-def assumption_40_of(sc):
+def assumption_40_of(sc: Scenario) -> Assumption40:
     """Assumption 40 for a scenario: initial positions, the leader's ``r0`` and the formation.
 
     A constant formation is checked as it is, a circular one on a grid of one period
@@ -148,7 +156,7 @@ def assumption_40_of(sc):
     """
     from synth.collision import PERIOD_SAMPLES, assumption_40, check_assumption_40
 
-    col = sc.collision
+    col = cast(CollisionSettings, sc.collision)  # called for a scenario with a collision section
     N, m = sc.N, sc.m
     form = sc.formation
     if form.kind in ("none", "constant") or (form.kind == "circular"
@@ -196,7 +204,7 @@ class Scenario:
         ``assumption_40`` is (re)computed here, and a violation raises unless ``force``.
     """
 
-    networks: list
+    networks: list[Network]
     gains: Gains
     tau_m: float
     tau_M: float
@@ -207,44 +215,24 @@ class Scenario:
     leader_input: LeaderInput
     r_init: np.ndarray
     v_init: np.ndarray
-    rhat_init: np.ndarray = None
-    vhat_init: np.ndarray = None
+    # None: zeros, filled in by __post_init__
+    rhat_init: np.ndarray = None  # type: ignore[assignment]
+    vhat_init: np.ndarray = None  # type: ignore[assignment]
     seed: int = 0
-    schedule: object = None
+    schedule: Schedule | None = None
     packet_loss: float = 0.0
     formation: Formation = field(default_factory=Formation.none)
-    switching: object = None
+    switching: SwitchingSignal | None = None
     name: str = "scenario"
     description: str = ""
-    thesis: dict = field(default_factory=dict)
-    collision: CollisionSettings = None
+    thesis: dict[str, Any] = field(default_factory=dict)
+    collision: CollisionSettings | None = None
 
-    def __post_init__(self):
-        self.leader_r0 = np.atleast_1d(np.asarray(self.leader_r0, dtype=float))
-        self.leader_v0 = np.atleast_1d(np.asarray(self.leader_v0, dtype=float))
-        m = self.leader_r0.size
-        if self.leader_v0.size != m:
-            raise ScenarioError(f"leader r0 has {m} components but v0 has {self.leader_v0.size}")
+    def __post_init__(self) -> None:
+        m = self._check_leader()
         N = self.networks[0].N
-        self.r_init = np.asarray(self.r_init, dtype=float).reshape(N, m) \
-            if np.size(self.r_init) == N * m else _bad_shape("initial r", self.r_init, N, m)
-        self.v_init = np.asarray(self.v_init, dtype=float).reshape(N, m) \
-            if np.size(self.v_init) == N * m else _bad_shape("initial v", self.v_init, N, m)
-        L = LoopModel(self.networks, self.gains).n_links
-        if self.rhat_init is None:
-            self.rhat_init = np.zeros((L, m))
-        if self.vhat_init is None:
-            self.vhat_init = np.zeros((L, m))
-        for name, value in (("tau_M", self.tau_M), ("duration", self.duration),
-                            ("output_dt", self.output_dt)):
-            if not np.isfinite(value) or value <= 0:
-                raise ScenarioError(f"{name} must be finite and > 0, got {value!r}")
-        if self.output_dt > self.duration:
-            raise ScenarioError(f"output_dt = {self.output_dt!r} s is longer than the duration = "
-                                f"{self.duration!r} s (need output_dt <= duration)")
-        if not np.isfinite(self.tau_m) or not 0 <= self.tau_m < self.tau_M:
-            raise ScenarioError(f"need 0 <= tau_m < tau_M, got tau_m = {self.tau_m!r}, "
-                                f"tau_M = {self.tau_M!r}")
+        self._check_initial_state(N, m)
+        self._check_times()
         if not 0 <= self.packet_loss < 1:
             raise ScenarioError(f"packet_loss must be in [0, 1), got {self.packet_loss!r}")
         for name, arr in (("initial r", self.r_init), ("initial v", self.v_init),
@@ -260,24 +248,62 @@ class Scenario:
                                     f"{type(self.collision).__name__}")
             self.collision = replace(self.collision, assumption_40=assumption_40_of(self))
 
+    def _check_leader(self):
+        """The leader's initial state as float vectors of one size m (returned)."""
+        self.leader_r0 = np.atleast_1d(np.asarray(self.leader_r0, dtype=float))
+        self.leader_v0 = np.atleast_1d(np.asarray(self.leader_v0, dtype=float))
+        m = self.leader_r0.size
+        if self.leader_v0.size != m:
+            raise ScenarioError(f"leader r0 has {m} components but v0 has {self.leader_v0.size}")
+        return m
+
+    def _check_initial_state(self, N, m):
+        """The followers' initial state as (N, m) arrays; the observers' default to zero."""
+        self.r_init = np.asarray(self.r_init, dtype=float).reshape(N, m) \
+            if np.size(self.r_init) == N * m else _bad_shape("initial r", self.r_init, N, m)
+        self.v_init = np.asarray(self.v_init, dtype=float).reshape(N, m) \
+            if np.size(self.v_init) == N * m else _bad_shape("initial v", self.v_init, N, m)
+        L = LoopModel(self.networks, self.gains).n_links
+        if self.rhat_init is None:
+            self.rhat_init = np.zeros((L, m))
+        if self.vhat_init is None:
+            self.vhat_init = np.zeros((L, m))
+
+    def _check_times(self):
+        """``tau_M``, ``duration``, ``output_dt`` finite and > 0, ``output_dt <= duration``,
+        ``0 <= tau_m < tau_M``."""
+        for name, value in (("tau_M", self.tau_M), ("duration", self.duration),
+                            ("output_dt", self.output_dt)):
+            if not np.isfinite(value) or value <= 0:
+                raise ScenarioError(f"{name} must be finite and > 0, got {value!r}")
+        if self.output_dt > self.duration:
+            raise ScenarioError(f"output_dt = {self.output_dt!r} s is longer than the duration = "
+                                f"{self.duration!r} s (need output_dt <= duration)")
+        if not np.isfinite(self.tau_m) or not 0 <= self.tau_m < self.tau_M:
+            raise ScenarioError(f"need 0 <= tau_m < tau_M, got tau_m = {self.tau_m!r}, "
+                                f"tau_M = {self.tau_M!r}")
+
     @property
-    def N(self):
+    def N(self) -> int:
+        """The number of followers."""
         return self.networks[0].N
 
     @property
-    def m(self):
+    def m(self) -> int:
+        """The spatial dimension."""
         return self.leader_r0.size
 
     @property
-    def network(self):
+    def network(self) -> Network:
+        """The first (for a fixed topology, the only) graph."""
         return self.networks[0]
 
     @property
-    def delta0(self):
+    def delta0(self) -> float:
         """The leader-input bound δ0 of Assumption 17."""
         return self.leader_input.delta0
 
-    def with_changes(self, **changes):
+    def with_changes(self, **changes: Any) -> Scenario:
         """A copy with some fields replaced (validated again)."""
         return replace(self, **changes)
 
@@ -287,14 +313,16 @@ def _bad_shape(name, value, N, m):
                         f"{np.shape(value)}")
 
 
-def random_initial_state(N, m, seed, spread=10.0, velocity_spread=1.0):
+def random_initial_state(
+    N: int, m: int, seed: int | None, spread: float = 10.0, velocity_spread: float = 1.0,
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Positions uniform in ``[-spread, spread]``, velocities in ``[-velocity_spread, ...]``."""
     rng = np.random.default_rng(seed)
     return rng.uniform(-spread, spread, (N, m)), rng.uniform(-velocity_spread, velocity_spread,
                                                                (N, m))
 
 
-def load_scenario(path, seed=None):
+def load_scenario(path: str | os.PathLike, seed: int | None = None) -> Scenario:
     """Read a scenario file (YAML or JSON) and return a :class:`Scenario`.
 
     ``seed`` overrides the sampling seed and, for random initial states, their seed.
@@ -304,7 +332,8 @@ def load_scenario(path, seed=None):
     return parse_scenario(data, source=str(path), base=path.parent, name=path.stem, seed=seed)
 
 
-def parse_scenario(data, source="scenario", base=None, name=None, seed=None):
+def parse_scenario(data: Any, source: str = "scenario", base: str | os.PathLike | None = None,
+                   name: str | None = None, seed: int | None = None) -> Scenario:
     """Build a :class:`Scenario` from its dictionary form (see the module docstring).
 
     ``seed`` (optional) overrides ``sampling.seed`` and, when the initial state is random,
@@ -658,7 +687,7 @@ def _collision(spec, where):
         raise ScenarioError(f"{where}collision: {exc}") from None
 
 
-def problem_scale(sc):
+def problem_scale(sc: Scenario) -> float:
     """A magnitude of the problem (initial states and the leader's reach over the run)."""
     values = [1.0, float(np.abs(sc.r_init).max()), float(np.abs(sc.v_init).max()),
               float(np.abs(sc.leader_r0).max() + np.abs(sc.leader_v0).max() * sc.duration

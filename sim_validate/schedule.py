@@ -47,9 +47,10 @@ import re
 import warnings
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import TypeGuard
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from synth import validation
 from synth.exceptions import InternalError
@@ -59,6 +60,7 @@ from synth.validation import is_integer as _is_int
 from synth.validation import short_repr as _short
 
 from .exceptions import ScheduleError
+from .model import LoopModel
 
 __all__ = [
     "Schedule",
@@ -123,11 +125,11 @@ def _link(obj):
     return (i, j)
 
 
-def _is_network(obj):
+def _is_network(obj: object) -> TypeGuard[Network]:
     return all(hasattr(obj, name) for name in ("N", "edges", "pinned"))
 
 
-def _as_links(links):
+def _as_links(links: Links) -> list[Link]:
     """A sorted list of distinct links from a :class:`~synth.graph.Network` or an iterable."""
     if _is_network(links):
         return links_of(links)
@@ -402,6 +404,12 @@ class Schedule:
             expected = _as_links(links)
         except ScheduleError as exc:
             raise ScheduleError(f"{where}{exc}") from None
+        self._check_links(expected, where)
+        for link in expected:
+            _check_link_times(self._times[link], link, tau_m, tau_M, duration, where)
+
+    def _check_links(self, expected, where):
+        """Every link of ``expected`` has samples, and the schedule has no other link."""
         expected_set = set(expected)
         for link in expected:
             if link not in self._times or self._times[link].size == 0:
@@ -409,36 +417,6 @@ class Schedule:
         for link in self._links:
             if link not in expected_set:
                 raise ScheduleError(f"{where}unknown link {link}: not a link of the network")
-        for link in expected:
-            t = self._times[link]
-            if t[0] != 0.0:
-                raise ScheduleError(
-                    f"{where}link {link}: first sample at t = {_fmt(t[0])} s, "
-                    "but (2.11) requires t_0 = 0"
-                )
-            d = np.diff(t)
-            bad = np.flatnonzero(d <= 0)
-            if bad.size:
-                k = bad[0]
-                now, prev = _fmt_two(t[k + 1], t[k])
-                raise ScheduleError(
-                    f"{where}link {link}: time {now} does not increase (previous {prev})"
-                )
-            bad = np.flatnonzero((d <= tau_m) | (d >= tau_M))  # (2.12), strict
-            if bad.size:
-                k = bad[0]
-                length = _fmt_two(d[k], tau_m if d[k] <= tau_m else tau_M)[0]
-                raise ScheduleError(
-                    f"{where}link {link}: interval {length} s from t = {_fmt(t[k])} to "
-                    f"{_fmt(t[k + 1])} is outside ({_fmt(tau_m)}, {_fmt(tau_M)}), "
-                    "violating (2.12)"
-                )
-            if duration is not None and duration - t[-1] >= tau_M:
-                raise ScheduleError(
-                    f"{where}link {link}: last sample at t = {_fmt(t[-1])} s leaves "
-                    f"{_fmt(duration - t[-1])} s >= tau_M = {_fmt(tau_M)} s uncovered before "
-                    f"the end t = {_fmt(duration)} s"
-                )
 
     # ------------------------------------------------------------------ I/O
     def to_csv(self, path: str | os.PathLike) -> None:
@@ -469,6 +447,39 @@ class Schedule:
         except OSError as exc:
             reason = exc.strerror or exc
             raise ScheduleError(f"{path}: cannot write the schedule: {reason}") from None
+
+
+def _check_link_times(t, link, tau_m, tau_M, duration, where):
+    """(2.11)–(2.12) for the sampling times ``t`` of one link, and the coverage of
+    ``duration``; raise on the first violation (in the order of :meth:`Schedule.validate`)."""
+    if t[0] != 0.0:
+        raise ScheduleError(
+            f"{where}link {link}: first sample at t = {_fmt(t[0])} s, "
+            "but (2.11) requires t_0 = 0"
+        )
+    d = np.diff(t)
+    bad = np.flatnonzero(d <= 0)
+    if bad.size:
+        k = bad[0]
+        now, prev = _fmt_two(t[k + 1], t[k])
+        raise ScheduleError(
+            f"{where}link {link}: time {now} does not increase (previous {prev})"
+        )
+    bad = np.flatnonzero((d <= tau_m) | (d >= tau_M))  # (2.12), strict
+    if bad.size:
+        k = bad[0]
+        length = _fmt_two(d[k], tau_m if d[k] <= tau_m else tau_M)[0]
+        raise ScheduleError(
+            f"{where}link {link}: interval {length} s from t = {_fmt(t[k])} to "
+            f"{_fmt(t[k + 1])} is outside ({_fmt(tau_m)}, {_fmt(tau_M)}), "
+            "violating (2.12)"
+        )
+    if duration is not None and duration - t[-1] >= tau_M:
+        raise ScheduleError(
+            f"{where}link {link}: last sample at t = {_fmt(t[-1])} s leaves "
+            f"{_fmt(duration - t[-1])} s >= tau_M = {_fmt(tau_M)} s uncovered before "
+            f"the end t = {_fmt(duration)} s"
+        )
 
 
 def _is_sorted(arr):
@@ -856,7 +867,8 @@ def with_packet_loss(
     return Schedule._trusted(times, schedule.horizon), violations
 
 
-def event_arrays(model, schedule):
+def event_arrays(model: LoopModel,
+                 schedule: Schedule) -> tuple[NDArray[np.float64], NDArray[np.int64]]:
     """All samples as ``(times, link indices)`` sorted by time (ties: receiver, sender)."""
     times, receivers, senders = schedule.events()
     receivers = np.asarray(receivers, dtype=np.int64)

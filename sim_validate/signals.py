@@ -21,9 +21,14 @@ callables).  ``acceleration(t)`` (ḟ_{i,v}) is provided for the built-in kinds,
 integrator that simulates (3.5)–(3.7) in the original coordinates.
 """
 
+from __future__ import annotations
+
 import math
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from synth.exceptions import InternalError
 
@@ -44,27 +49,29 @@ class LeaderInput:
         A bound ``sup_t ||u0(t)||`` (exact for the built-in kinds, user-given for callables).
     """
 
-    def __init__(self, kind, params, delta0, function=None):
+    def __init__(self, kind: str, params: dict[str, Any], delta0: float,
+                 function: Callable[[float], ArrayLike] | None = None) -> None:
         self.kind = kind
         self.params = params
         self.delta0 = float(delta0)
-        self._function = function
-        self._dense = None
+        # None unless kind == "callable", the only kind that calls it
+        self._function: Callable[[float], ArrayLike] = function  # type: ignore[assignment]
+        self._dense: tuple[Any, Any] | None = None
 
     # -------------------------------------------------------------------- constructors
     @classmethod
-    def zero(cls):
+    def zero(cls) -> LeaderInput:
         """``u0 = 0`` (stationary leader or constant velocity)."""
         return cls("zero", {}, 0.0)
 
     @classmethod
-    def constant(cls, acceleration):
+    def constant(cls, acceleration: ArrayLike) -> LeaderInput:
         """``u0 = a`` for a constant vector ``a``."""
         a = _vector(acceleration, "leader input acceleration")
         return cls("constant", {"acceleration": a}, float(np.linalg.norm(a)))
 
     @classmethod
-    def sinusoid(cls, amplitude, frequency, phase=0.0):
+    def sinusoid(cls, amplitude: ArrayLike, frequency: float, phase: float = 0.0) -> LeaderInput:
         """``u0(t) = amplitude · sin(frequency · t + phase)`` componentwise.
 
         ``amplitude`` is a scalar or a vector (one per dimension); ``frequency`` (rad/s, > 0)
@@ -79,7 +86,7 @@ class LeaderInput:
                    float(np.linalg.norm(amp)))
 
     @classmethod
-    def callable(cls, function, delta0):
+    def callable(cls, function: Callable[[float], ArrayLike], delta0: float) -> LeaderInput:
         """Any ``function(t) -> array (m,)`` with a user-given bound ``δ0``."""
         if not callable(function):
             raise ScenarioError("leader input: expected a callable u0(t)")
@@ -90,11 +97,11 @@ class LeaderInput:
 
     # -------------------------------------------------------------------- evaluation
     @property
-    def is_closed_form(self):
+    def is_closed_form(self) -> bool:
         """Whether the leader trajectory is evaluated in closed form (not integrated)."""
         return self.kind != "callable"
 
-    def __call__(self, t, m):
+    def __call__(self, t: float, m: int) -> NDArray[np.float64]:
         """``u0(t)`` as an array of shape (m,)."""
         if self.kind == "zero":
             return np.zeros(m)
@@ -105,7 +112,7 @@ class LeaderInput:
             return _broadcast(p["amplitude"], m) * math.sin(p["frequency"] * t + p["phase"])
         return np.asarray(self._function(t), dtype=float).reshape(m)
 
-    def values(self, t, m):
+    def values(self, t: ArrayLike, m: int) -> NDArray[np.float64]:
         """``u0`` at many times ``t`` (shape (K,)), as an array of shape (K, m)."""
         t = np.asarray(t, dtype=float)
         if self.kind == "zero":
@@ -117,7 +124,8 @@ class LeaderInput:
             return _broadcast(p["amplitude"], m) * np.sin(p["frequency"] * t + p["phase"])[:, None]
         return np.array([self(float(s), m) for s in t]).reshape(t.size, m)
 
-    def trajectory(self, t, r0, v0):
+    def trajectory(self, t: ArrayLike, r0: ArrayLike,
+                   v0: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """The leader state ``(r0(t), v0(t))`` for scalar or array ``t`` (shape (..., m)).
 
         Closed form for the built-in kinds:
@@ -154,7 +162,7 @@ class LeaderInput:
         y = y.reshape(np.shape(t) + (2 * m,))
         return y[..., :m], y[..., m:]
 
-    def prepare(self, horizon, r0, v0):
+    def prepare(self, horizon: float, r0: ArrayLike, v0: ArrayLike) -> None:
         """Integrate the leader once over ``[0, horizon]`` (callable inputs only)."""
         if self.kind != "callable":
             return
@@ -173,7 +181,7 @@ class LeaderInput:
             raise ScenarioError(f"leader input: integration failed: {sol.message}")
         self._dense = (np.r_[r0, v0], sol.sol)
 
-    def describe(self):
+    def describe(self) -> str:
         """A short text description."""
         if self.kind == "sinusoid":
             p = self.params
@@ -190,20 +198,24 @@ class Formation:
     Use the constructors :meth:`none`, :meth:`constant`, :meth:`circular`, :meth:`callable`.
     """
 
-    def __init__(self, kind, params, position=None, velocity=None, acceleration=None):
+    def __init__(self, kind: str, params: dict[str, Any],
+                 position: Callable[[float], ArrayLike] | None = None,
+                 velocity: Callable[[float], ArrayLike] | None = None,
+                 acceleration: Callable[[float], ArrayLike] | None = None) -> None:
         self.kind = kind
         self.params = params
-        self._position = position
-        self._velocity = velocity
+        # None unless kind == "callable", the only kind that calls them
+        self._position: Callable[[float], ArrayLike] = position  # type: ignore[assignment]
+        self._velocity: Callable[[float], ArrayLike] = velocity  # type: ignore[assignment]
         self._acceleration = acceleration
 
     @classmethod
-    def none(cls):
+    def none(cls) -> Formation:
         """No formation: consensus, ``f_i = 0``."""
         return cls("none", {})
 
     @classmethod
-    def constant(cls, offsets):
+    def constant(cls, offsets: ArrayLike) -> Formation:
         """Fixed offsets ``f_{i,r}`` (an (N, m) array), ``f_{i,v} = 0``."""
         off = np.asarray(offsets, dtype=float)
         if off.ndim != 2 or not np.all(np.isfinite(off)):
@@ -211,7 +223,7 @@ class Formation:
         return cls("constant", {"offsets": off})
 
     @classmethod
-    def circular(cls, radius, rate, phases):
+    def circular(cls, radius: float, rate: float, phases: ArrayLike) -> Formation:
         """Rotating offsets of §3.2.3.2 (m = 2): ``f_{i,r} = R [cos φ_i, sin φ_i]``,
         ``f_{i,v} = R ω [-sin φ_i, cos φ_i]``, ``φ_i = ω t + phases[i]``."""
         R = _finite(radius, "formation radius")
@@ -223,17 +235,19 @@ class Formation:
         return cls("circular", {"radius": R, "rate": w, "phases": ph})
 
     @classmethod
-    def callable(cls, position, velocity, acceleration=None):
+    def callable(cls, position: Callable[[float], ArrayLike],
+                 velocity: Callable[[float], ArrayLike],
+                 acceleration: Callable[[float], ArrayLike] | None = None) -> Formation:
         """User functions ``position(t), velocity(t) -> (N, m)`` (velocity = d/dt position)."""
         if not (callable(position) and callable(velocity)):
             raise ScenarioError("formation: expected callables position(t) and velocity(t)")
         return cls("callable", {}, position, velocity, acceleration)
 
     @property
-    def active(self):
+    def active(self) -> bool:
         return self.kind != "none"
 
-    def offsets(self, t, N, m):
+    def offsets(self, t: float, N: int, m: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(f_r, f_v)`` at time ``t`` (scalar), each of shape (N, m)."""
         if self.kind == "none":
             return np.zeros((N, m)), np.zeros((N, m))
@@ -252,7 +266,8 @@ class Formation:
         fv = np.asarray(self._velocity(t), dtype=float).reshape(N, m)
         return fr, fv
 
-    def offsets_many(self, t, N, m):
+    def offsets_many(self, t: ArrayLike, N: int,
+                     m: int) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """``(f_r, f_v)`` at many times, shapes (K, N, m)."""
         t = np.asarray(t, dtype=float)
         if self.kind == "none":
@@ -268,7 +283,7 @@ class Formation:
         pairs = [self.offsets(float(s), N, m) for s in t]
         return np.array([a for a, _ in pairs]), np.array([b for _, b in pairs])
 
-    def acceleration(self, t, N, m):
+    def acceleration(self, t: float, N: int, m: int) -> NDArray[np.float64]:
         """``ḟ_{i,v}(t)``, shape (N, m) (for the reference integrator)."""
         if self.kind in ("none", "constant"):
             return np.zeros((N, m))
@@ -281,7 +296,8 @@ class Formation:
         h = 1e-6  # central difference; only the reference integrator needs this
         return (self.offsets(t + h, N, m)[1] - self.offsets(t - h, N, m)[1]) / (2 * h)
 
-    def check_consistency(self, N, m, horizon, points=7, rtol=1e-5):
+    def check_consistency(self, N: int, m: int, horizon: float, points: int = 7,
+                          rtol: float = 1e-5) -> None:
         """Check (3.3), ``ḟ_{i,r} = f_{i,v}``, by central differences at a few times."""
         if self.kind in ("none", "constant", "circular"):
             return
@@ -309,7 +325,7 @@ class Formation:
             raise ScenarioError(f"circular formation: {self.params['phases'].size} phases for "
                                 f"{N} followers")
 
-    def describe(self):
+    def describe(self) -> str:
         if self.kind == "circular":
             p = self.params
             return f"circular, radius {p['radius']:g}, rate {p['rate']:g} rad/s"

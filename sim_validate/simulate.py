@@ -10,8 +10,11 @@ be within R).
 """
 
 import time
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike, NDArray
 
 from synth.exceptions import InputError
 
@@ -19,13 +22,14 @@ from .exact import DIVERGENCE_FACTOR, _agent_flow, _link_flow, reconstruct, run_
 from .exceptions import ScheduleError
 from .model import LoopModel
 from .result import SimulationResult
-from .scenario import problem_scale
+from .scenario import Scenario, problem_scale
 from .schedule import Schedule, event_arrays, random_schedule, with_packet_loss
+from .switching import SwitchingSignal
 
 __all__ = ["simulate", "build_schedule", "output_times", "event_arrays"]
 
 
-def output_times(duration, output_dt):
+def output_times(duration: float, output_dt: float) -> NDArray[np.floating[Any]]:
     """The output instants ``0, dt, 2 dt, ... <= duration`` (the duration itself included)."""
     n = int(np.floor(duration / output_dt + 1e-9))
     t = np.arange(n + 1) * output_dt
@@ -55,7 +59,9 @@ def _active_periods(model, switching, duration):
     return periods
 
 
-def build_schedule(model, tau_m, tau_M, duration, seed, switching=None, recorded=None):
+def build_schedule(model: LoopModel, tau_m: float, tau_M: float, duration: float, seed: int,
+                   switching: SwitchingSignal | None = None,
+                   recorded: Schedule | None = None) -> Schedule:
     """The sampling instants of every link.
 
     Without switching: the recorded schedule (validated against the links and the bounds) or a
@@ -107,7 +113,10 @@ def _segments(model, switching, times, duration):
     return [(starts[k], modes[k], bounds[k], bounds[k + 1]) for k in range(len(starts))]
 
 
-def simulate(scenario, method="exact", extra_acceleration=None, times=None):
+def simulate(scenario: Scenario, method: str = "exact",
+             extra_acceleration: Callable[[float, NDArray[np.float64], NDArray[np.float64]],
+                                          ArrayLike] | None = None,
+             times: ArrayLike | None = None) -> SimulationResult:
     """Simulate ``scenario`` and return a :class:`~sim_validate.result.SimulationResult`.
 
     Parameters
@@ -145,17 +154,38 @@ def simulate(scenario, method="exact", extra_acceleration=None, times=None):
     model = LoopModel(sc.networks, sc.gains)
     schedule = build_schedule(model, sc.tau_m, sc.tau_M, sc.duration, sc.seed, sc.switching,
                               sc.schedule)
-    violations = []
+    violations: list[Any] = []
     if sc.packet_loss > 0:
         schedule, violations = with_packet_loss(schedule, sc.packet_loss, sc.seed, sc.tau_M)
     times, links = event_arrays(model, schedule)
+    t_out = _output_instants(sc, requested)
+    collision = getattr(sc, "collision", None)
+    result = _propagate(sc, model, schedule, times, links, t_out, method, extra_acceleration)
+    if collision is not None and "collision" not in result.extra:
+        _collision_report(result, sc, model, schedule, method)
+    result.schedule = schedule
+    result.packet_loss_violations = violations
+    result.scenario = sc
+    result.model = model
+    result.switching = sc.switching
+    result.seconds = time.perf_counter() - start_clock
+    return result
+
+
+def _output_instants(sc, requested):
+    """The output instants: multiples of ``output_dt``, or the ``times`` asked for."""
     if requested is None:
-        t_out = output_times(sc.duration, sc.output_dt)
-    else:
-        t_out = np.asarray(requested, dtype=float)
-        if t_out.ndim != 1 or t_out.size == 0 or np.any(np.diff(t_out) < 0) or \
-                t_out[0] < 0 or t_out[-1] > sc.duration:
-            raise InputError("times must be a sorted, non-empty array within [0, duration]")
+        return output_times(sc.duration, sc.output_dt)
+    t_out = np.asarray(requested, dtype=float)
+    if t_out.ndim != 1 or t_out.size == 0 or np.any(np.diff(t_out) < 0) or \
+            t_out[0] < 0 or t_out[-1] > sc.duration:
+        raise InputError("times must be a sorted, non-empty array within [0, duration]")
+    return t_out
+
+
+def _propagate(sc, model, schedule, times, links, t_out, method, extra_acceleration):
+    """The run of ``simulate``: the reference integrator (``"ode"``), the repulsive loop
+    (3.15) of a collision section with ``repulsion: true``, or the exact propagation."""
     collision = getattr(sc, "collision", None)
     repulsive = collision is not None and collision.repulsion
     if method == "ode":
@@ -166,27 +196,22 @@ def simulate(scenario, method="exact", extra_acceleration=None, times=None):
             from .collision import make_repulsion
 
             extra = _combined(make_repulsion(collision.R, collision.r), extra_acceleration)
-        result = simulate_reference(sc, model, schedule, t_out, extra)
-    elif repulsive:
+        return simulate_reference(sc, model, schedule, t_out, extra)
+    if repulsive:
         from .collision import simulate_repulsive
 
-        result = simulate_repulsive(sc, model, schedule, t_out)
-    else:
-        result = _simulate_exact(sc, model, times, links, t_out)
-    if collision is not None and "collision" not in result.extra:
-        from .collision import collision_report_exact, collision_report_samples
+        return simulate_repulsive(sc, model, schedule, t_out)
+    return _simulate_exact(sc, model, times, links, t_out)
 
-        if method == "ode":
-            collision_report_samples(result, sc)
-        else:
-            collision_report_exact(result, sc, model, schedule)
-    result.schedule = schedule
-    result.packet_loss_violations = violations
-    result.scenario = sc
-    result.model = model
-    result.switching = sc.switching
-    result.seconds = time.perf_counter() - start_clock
-    return result
+
+def _collision_report(result, sc, model, schedule, method):
+    """The inter-agent distance report of a scenario with a collision section."""
+    from .collision import collision_report_exact, collision_report_samples
+
+    if method == "ode":
+        collision_report_samples(result, sc)
+    else:
+        collision_report_exact(result, sc, model, schedule)
 
 
 def _combined(first, second):

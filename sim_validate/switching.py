@@ -78,6 +78,63 @@ def _nonnegative_integer(value, name):
     return int(value)
 
 
+def _checked_instants(times):
+    """The switching instants as a float64 array: 1-D, non-empty, finite, from 0, increasing."""
+    try:
+        t = np.array(times, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise SwitchingError(f"switching times must be numbers, got {_short(times)}") from None
+    if t.ndim != 1 or t.size == 0:
+        raise SwitchingError(
+            f"switching times must be a non-empty 1-D sequence, got shape {t.shape}"
+        )
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise SwitchingError(f"instant t_{bad[0]} = {t[bad[0]]} is not finite")
+    if t[0] != 0.0:
+        raise SwitchingError(f"the first instant is t_0 = {_fmt(t[0])}, it must be 0")
+    t += 0.0  # -0.0 -> 0.0
+    bad = np.flatnonzero(np.diff(t) <= 0)
+    if bad.size:
+        k = bad[0] + 1
+        raise SwitchingError(
+            f"instant t_{k} = {_fmt(t[k])} does not increase (t_{k - 1} = {_fmt(t[k - 1])})"
+        )
+    return t
+
+
+def _checked_modes(modes, t, n_modes):
+    """``(modes as int64, n_modes)``: one integer mode per instant in ``0..n_modes-1``,
+    consecutive ones different (``n_modes`` defaults to ``max(modes) + 1``)."""
+    m = np.array(modes)
+    if m.ndim != 1 or m.dtype.kind not in "iu":
+        raise SwitchingError(f"modes must be a 1-D sequence of integers, got {_short(modes)}")
+    if m.size != t.size:
+        raise SwitchingError(
+            f"there are {t.size} instants but {m.size} modes (one mode per instant)"
+        )
+    m = m.astype(np.int64)
+    if n_modes is None:
+        n_modes = int(m.max()) + 1
+    elif not _is_int(n_modes) or n_modes < 1:
+        raise SwitchingError(f"n_modes must be a positive integer, got {_short(n_modes)}")
+    n_modes = int(n_modes)
+    bad = np.flatnonzero((m < 0) | (m >= n_modes))
+    if bad.size:
+        k = bad[0]
+        raise SwitchingError(
+            f"mode {m[k]} at t_{k} = {_fmt(t[k])} is outside 0..{n_modes - 1}"
+        )
+    bad = np.flatnonzero(m[1:] == m[:-1])
+    if bad.size:
+        k = bad[0] + 1
+        raise SwitchingError(
+            f"t_{k} = {_fmt(t[k])} is not a switching: modes[{k - 1}] = modes[{k}] = "
+            f"{m[k]} (consecutive modes must differ)"
+        )
+    return m, n_modes
+
+
 # ---------------------------------------------------------------------- the signal
 class SwitchingSignal:
     """A piecewise-constant switching signal σ(t) (immutable).
@@ -117,52 +174,8 @@ class SwitchingSignal:
         *,
         horizon: float | None = None,
     ) -> None:
-        try:
-            t = np.array(times, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise SwitchingError(f"switching times must be numbers, got {_short(times)}") from None
-        if t.ndim != 1 or t.size == 0:
-            raise SwitchingError(
-                f"switching times must be a non-empty 1-D sequence, got shape {t.shape}"
-            )
-        bad = np.flatnonzero(~np.isfinite(t))
-        if bad.size:
-            raise SwitchingError(f"instant t_{bad[0]} = {t[bad[0]]} is not finite")
-        if t[0] != 0.0:
-            raise SwitchingError(f"the first instant is t_0 = {_fmt(t[0])}, it must be 0")
-        t += 0.0  # -0.0 -> 0.0
-        bad = np.flatnonzero(np.diff(t) <= 0)
-        if bad.size:
-            k = bad[0] + 1
-            raise SwitchingError(
-                f"instant t_{k} = {_fmt(t[k])} does not increase (t_{k - 1} = {_fmt(t[k - 1])})"
-            )
-        m = np.array(modes)
-        if m.ndim != 1 or m.dtype.kind not in "iu":
-            raise SwitchingError(f"modes must be a 1-D sequence of integers, got {_short(modes)}")
-        if m.size != t.size:
-            raise SwitchingError(
-                f"there are {t.size} instants but {m.size} modes (one mode per instant)"
-            )
-        m = m.astype(np.int64)
-        if n_modes is None:
-            n_modes = int(m.max()) + 1
-        elif not _is_int(n_modes) or n_modes < 1:
-            raise SwitchingError(f"n_modes must be a positive integer, got {_short(n_modes)}")
-        n_modes = int(n_modes)
-        bad = np.flatnonzero((m < 0) | (m >= n_modes))
-        if bad.size:
-            k = bad[0]
-            raise SwitchingError(
-                f"mode {m[k]} at t_{k} = {_fmt(t[k])} is outside 0..{n_modes - 1}"
-            )
-        bad = np.flatnonzero(m[1:] == m[:-1])
-        if bad.size:
-            k = bad[0] + 1
-            raise SwitchingError(
-                f"t_{k} = {_fmt(t[k])} is not a switching: modes[{k - 1}] = modes[{k}] = "
-                f"{m[k]} (consecutive modes must differ)"
-            )
+        t = _checked_instants(times)
+        m, n_modes = _checked_modes(modes, t, n_modes)
         if horizon is not None:
             horizon = _checked(validation.positive_number, horizon, "horizon")
             if not horizon > t[-1]:

@@ -13,7 +13,7 @@ vanish (practical consensus); use ``tolerance`` accordingly.
 Two different certificates can be compared with the runs, and they answer different questions:
 
 * :func:`certificate_summary` — the toolkit's certificate engine
-  (:func:`synth.netcert.certify_network`: sampled-data LMIs, every solution re-verified in
+  (:func:`synth.certify.network.certify_network`: sampled-data LMIs, every solution re-verified in
   numpy).  When it certifies, every schedule with intervals in (τ_m, τ_M] gives
   ``||ξ(t)|| <= c e^{-α t} ||ξ(0)||`` with the certified decay rate α; :func:`decay_consistent`
   compares α with the worst decay rate the runs measure.
@@ -35,11 +35,15 @@ import math
 import os
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
-from synth.campaign import Campaign, Column, run_campaign
+from synth.campaign import Campaign, Column, Engine, run_campaign
 from synth.exceptions import InputError
+from synth.graph import Network
+from synth.progress import Progress
 
 from .model import Gains
 from .result import estimate_decay_rate
@@ -74,7 +78,7 @@ INITIAL_SEED_OFFSET = 1_000_003
 #: the check, so "consistent" is weak evidence and "inconsistent" (a worst measured rate more
 #: than 20 % below the certified one) strong evidence against the certificate.
 #:
-#: For a block-triangular certificate of cascade depth ``d`` (:class:`synth.netcert.
+#: For a block-triangular certificate of cascade depth ``d`` (:class:`synth.certify.network.
 #: NetworkCertificate`) the claim itself carries a factor ``(1 + t)^{d-1}``: blocks with equal
 #: rates along a chain.  On Figure 2.3 (d = 7) it lowers the slope of a 12 s run from the
 #: certified 1.16 1/s to 0.73 1/s for the tuned gains of ``synth gains``.  The comparison is
@@ -128,28 +132,29 @@ class ValidationReport:
     worst_final_error: float | None
     worst_decay_rate: float | None
     median_decay_rate: float | None
-    failures: list
-    bound: dict | None
-    per_run: list = field(repr=False, default_factory=list)
+    failures: list[dict[str, Any]]
+    bound: dict[str, Any] | None
+    per_run: list[dict[str, Any]] = field(repr=False, default_factory=list)
     seconds: float = 0.0
     jobs: int = 1
     decay_rate_note: str | None = None
     worst_adjusted_rate: float | None = None
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         """The JSON form: deterministic for a seeded validation (no timing, no job count)."""
-        d = {"runs": self.runs, "passed": self.passed, "failed": self.runs - self.passed,
-             "worst_final_error": self.worst_final_error,
-             "worst_decay_rate": self.worst_decay_rate,
-             "median_decay_rate": self.median_decay_rate,
-             "worst_adjusted_rate": self.worst_adjusted_rate, "failures": self.failures,
-             "bound_2_23": self.bound}
+        d: dict[str, Any] = {
+            "runs": self.runs, "passed": self.passed, "failed": self.runs - self.passed,
+            "worst_final_error": self.worst_final_error,
+            "worst_decay_rate": self.worst_decay_rate,
+            "median_decay_rate": self.median_decay_rate,
+            "worst_adjusted_rate": self.worst_adjusted_rate, "failures": self.failures,
+            "bound_2_23": self.bound}
         if self.decay_rate_note is not None:
             d["decay_rate_note"] = self.decay_rate_note
         return d
 
 
-def run_seeds(seed, k):
+def run_seeds(seed: int, k: int) -> tuple[int, int]:
     """``(sampling_seed, initial_seed)`` of run ``k``."""
     return seed + k, seed + INITIAL_SEED_OFFSET + k
 
@@ -198,10 +203,14 @@ def validation_campaign(template, runs):
     return Campaign("sim-validate validate", "run", COLUMNS, parameters, passed="passed")
 
 
-def validate(network, gains, tau_M, tau_m=0.0, runs=100, duration=20.0, output_dt=0.05, seed=0,
-             leader_v0=0.0, leader_input=None, tolerance=1e-3, jobs=None, progress=None,
-             bound=None, cascade_depth=1, scheduler=None, directory=None, resume=False,
-             engine=None):
+def validate(network: Network, gains: Gains, tau_M: float, tau_m: float = 0.0, runs: int = 100,
+             duration: float = 20.0, output_dt: float = 0.05, seed: int = 0,
+             leader_v0: float | ArrayLike = 0.0, leader_input: LeaderInput | None = None,
+             tolerance: float = 1e-3, jobs: int | None = None,
+             progress: Progress | None = None, bound: dict[str, Any] | None = None,
+             cascade_depth: int = 1, scheduler: str | None = None,
+             directory: str | os.PathLike | None = None, resume: bool = False,
+             engine: Engine | None = None) -> ValidationReport:
     """Simulate ``runs`` seeded runs and collect convergence statistics.
 
     Parameters
@@ -298,8 +307,10 @@ def _finite(x):
     return float(x) if x is not None and math.isfinite(x) else None
 
 
-def certificate_summary(network, gains, tau_M, tau_m=0.0, method="wirtinger", decay=True):
-    """The certificate engine's verdict on ``gains`` (:func:`synth.netcert.certify_network`).
+def certificate_summary(network: Network, gains: Gains, tau_M: float, tau_m: float = 0.0,
+                        method: str = "wirtinger", decay: bool = True) -> dict[str, Any]:
+    """The certificate engine's verdict on ``gains``
+    (:func:`synth.certify.network.certify_network`).
 
     Parameters
     ----------
@@ -320,7 +331,7 @@ def certificate_summary(network, gains, tau_M, tau_m=0.0, method="wirtinger", de
         ``blocks`` and ``claim`` (the statement in words).  No timing, so the summary of a
         given input is reproducible.
     """
-    from synth.netcert import certify_network
+    from synth.certify.network import certify_network
 
     cert = certify_network(network, float(gains.theta), float(gains.lam), float(gains.cbar),
                            tau_M, tau_m, method=method, decay=decay)
@@ -329,7 +340,7 @@ def certificate_summary(network, gains, tau_M, tau_m=0.0, method="wirtinger", de
     if cert.certified and cert.decay_rate is not None:
         poly = "" if cert.cascade_depth == 1 else f" (1 + t)^{cert.cascade_depth - 1}"
         claim += f", ||xi(t)|| <= c{poly} exp(-{cert.decay_rate:.4g} t) ||xi(0)||"
-    return {"engine": CERTIFICATE_ENGINE, "function": "synth.netcert.certify_network",
+    return {"engine": CERTIFICATE_ENGINE, "function": "synth.certify.network.certify_network",
             "method": cert.method, "certified": bool(cert.certified), "status": cert.status,
             "margin": _finite(cert.margin) if cert.margin is not None else None,
             "decay_rate": (_finite(cert.decay_rate) if cert.certified
@@ -338,7 +349,9 @@ def certificate_summary(network, gains, tau_M, tau_m=0.0, method="wirtinger", de
             "claim": claim if cert.certified else None}
 
 
-def theorem24_region(network, gains, tau_M, tau_m=0.0, dimension=1):
+def theorem24_region(
+    network: Network, gains: Gains, tau_M: float, tau_m: float = 0.0, dimension: int = 1,
+) -> tuple[dict[str, Any], dict[str, Any] | None]:
     """Whether ``gains`` lie inside the region (2.20)–(2.22) of Theorem 24 for ``network``.
 
     Returns
@@ -374,7 +387,8 @@ def theorem24_region(network, gains, tau_M, tau_m=0.0, dimension=1):
     return region, (bound if bound["applies"] else None)
 
 
-def decay_consistent(certified_rate, measured_worst, rtol=DECAY_RTOL):
+def decay_consistent(certified_rate: float | None, measured_worst: float | None,
+                     rtol: float = DECAY_RTOL) -> bool | None:
     """Whether a measured worst decay rate is consistent with a certified one.
 
     ``measured_worst >= (1 - rtol) * certified_rate`` (see :data:`DECAY_RTOL` for the

@@ -11,8 +11,12 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from synth.fileio import atomic_open
+
+if TYPE_CHECKING:  # matplotlib is imported when a figure is drawn, not with this module
+    from matplotlib.figure import Figure
 
 __all__ = ["DPI", "canvas_figure", "save_png"]
 
@@ -20,7 +24,7 @@ __all__ = ["DPI", "canvas_figure", "save_png"]
 DPI = 100
 
 
-def canvas_figure(figsize: tuple[float, float]):
+def canvas_figure(figsize: tuple[float, float]) -> Figure:
     """A :class:`matplotlib.figure.Figure` of ``figsize`` inches on an Agg canvas of its own
     (no pyplot)."""
     from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -31,7 +35,7 @@ def canvas_figure(figsize: tuple[float, float]):
     return fig
 
 
-def save_png(fig, path: str | os.PathLike, dpi: float) -> Path:
+def save_png(fig: Figure, path: str | os.PathLike, dpi: float) -> Path:
     """Write ``fig`` as a PNG file, atomically, and release its artists.
 
     The PNG goes into a temporary file beside ``path`` that replaces ``path`` only once

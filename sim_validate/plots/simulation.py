@@ -441,7 +441,9 @@ def plot_sampling_raster(result: SimulationResult, path: str | os.PathLike,
     fig, axes = _figure(1, figsize=(9.0, min(2.0 + 0.22 * L, 30.0)), legend=True, left=1.0)
     ax = axes[0, 0]
     if segments:
-        ax.add_collection(LineCollection(np.concatenate(segments), colors=colours,
+        # matplotlib's stub wants a sequence of segments; an (n, 2, 2) array is one
+        ax.add_collection(LineCollection(np.concatenate(segments),  # type: ignore[arg-type]
+                                         colors=colours,
                                          linewidths=0.9))
     switching = getattr(result, "switching", None)
     if switching is not None:

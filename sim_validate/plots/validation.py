@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -13,7 +16,9 @@ from .figures import DPI, canvas_figure
 __all__ = ["plot_validation_summary"]
 
 
-def plot_validation_summary(rows, path, *, certified_rate=None, worst=10, dpi=DPI):
+def plot_validation_summary(rows: Sequence[Mapping[str, Any]], path: str | os.PathLike, *,
+                            certified_rate: float | None = None, worst: int = 10,
+                            dpi: float = DPI) -> tuple[Path, Path]:
     """The summary figure of a validation: decay-rate histogram and the worst runs.
 
     Parameters

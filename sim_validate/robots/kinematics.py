@@ -285,7 +285,8 @@ def collision_predicted(r_i: ArrayLike, r_j: ArrayLike, v_i: ArrayLike, v_j: Arr
     >>> bool(collision_predicted([0, 0], [4, 0], [-1, 0], [1, 0], 0.5))   # moving apart
     False
     """
-    return _cone_gate(*_relative(r_i, r_j, v_i, v_j), r)
+    diff, rel_v = _relative(r_i, r_j, v_i, v_j)
+    return _cone_gate(diff, rel_v, r)
 
 
 def _relative(r_i, r_j, v_i, v_j):

@@ -39,12 +39,34 @@ class _Loop:
 
     def __init__(self, scenarios):
         self.scenarios = scs = list(scenarios)
-        B = self.B = len(scs)
+        self.B = len(scs)
+        self.N = scs[0].N
+        weights = self._check_batch(scs)
+        self._init_links(weights)
+        self._init_gains(scs)
+        self._init_limits(scs)
+        self._init_formation(scs)
+        self._init_collision(scs)
+        N, L = self.N, self.L
+        self.nc = 2 * N + 3 * L
+        self.size = 2 * self.nc + 3 * N
+        self.pairs = [(a, b) for a in range(N + 1) for b in range(a + 1, N + 1)]
+        self.pair_a = np.array([a for a, _ in self.pairs])
+        self.pair_b = np.array([b for _, b in self.pairs])
+        # Remark 44: the headings computed at the last own sample, φ_d and φ̂
+        self.hold_d = np.array([s.initial_headings for s in scs])
+        self.hold_hat = self.hold_d.copy()
+        self.own_of_link = {int(k): i for i, k in enumerate(self.own)}
+        self.alive = np.ones(self.B, bool)
+
+    @staticmethod
+    def _check_batch(scs):
+        """The link weights of the batch's graph; an error when the members do not share the
+        graph and the fields of ``_SHARED_FIELDS``."""
         sc0 = scs[0]
-        N = self.N = sc0.N
         weights = links_and_weights(sc0.graph)
         for sc in scs[1:]:
-            if sc.N != N or links_and_weights(sc.graph) != weights:
+            if sc.N != sc0.N or links_and_weights(sc.graph) != weights:
                 raise ScenarioError(f"batch: scenario {sc.name!r} has another graph than "
                                     f"{sc0.name!r}")
             for name in _SHARED_FIELDS:
@@ -52,6 +74,11 @@ class _Loop:
                     raise ScenarioError(f"batch: scenario {sc.name!r} has {name} = "
                                         f"{getattr(sc, name)!r}, {sc0.name!r} has "
                                         f"{getattr(sc0, name)!r} (must be shared)")
+        return weights
+
+    def _init_links(self, weights):
+        """The links, their senders and the weight matrices of (3.7)."""
+        N = self.N
         self.links = sorted(weights)
         L = self.L = len(self.links)
         self.index = {link: k for k, link in enumerate(self.links)}
@@ -65,6 +92,10 @@ class _Loop:
                 G[k, j - 1] = 1.0
         self.Wt, self.WGt, self.Gt = W.T.copy(), (W @ G).T.copy(), G.T.copy()
         self.own = np.array([self.index[(i, i)] for i in range(1, N + 1)])
+
+    def _init_gains(self, scs):
+        """The gains of (3.5)-(3.7) per member, and the observer matrix when they are shared."""
+        L = self.L
         theta = _column([s.gains.theta for s in scs])
         lam = _column([s.gains.lam for s in scs])
         cbar = _column([s.gains.cbar for s in scs])
@@ -83,6 +114,9 @@ class _Loop:
             A[2 * L + ks, L + ks] = -th * th  # (3.6): d v̂ = ḟ_v - θ² p
             A[2 * L + ks, 2 * L + ks] = -2.0 * th  # d p = -2θ p
             self.A_obs = A
+
+    def _init_limits(self, scs):
+        """PID gains, limits, leader motion and the per-member switches of the heading loop."""
         pid = np.array([s.pid for s in scs])
         self.KP, self.KI, self.KD = (_column(pid[:, k]) for k in range(3))
         Tt = [math.sqrt(kd / ki) if ki > 0 and kd > 0 else (kp / ki if ki > 0 else 1.0)
@@ -101,11 +135,18 @@ class _Loop:
         self.observer = _column([s.heading_estimate == "observer" for s in scs], bool)
         self.norm = _column([s.speed_law == "norm" for s in scs], bool)
         self.clamp = _column([s.clamp_desired_velocity for s in scs], bool)
+        self.all_norm = bool(self.norm.all())
+        self.any_observer = bool(self.observer.any())
+        self.all_observer = bool(self.observer.all())
+        self.any_clamp = bool(self.clamp.any())
+
+    def _init_formation(self, scs):
+        """The formation offsets, in closed form when every member's formation has one."""
         # formations: f_r = base e^{i w t} covers "none", "constant" and "circular"
         self.closed_form = all(s.formation.kind in ("none", "constant", "circular")
                                for s in scs)
-        base = np.zeros((B, N), complex)
-        rate = np.zeros((B, 1))
+        base = np.zeros((self.B, self.N), complex)
+        rate = np.zeros((self.B, 1))
         for b, s in enumerate(scs):
             form = s.formation
             if form.kind == "constant":
@@ -119,11 +160,10 @@ class _Loop:
         # formation terms of (3.7): c̄ Σ_j a_ij (λ² f_j,r + 2λ f_j,v) = (c̄λ² f_r + 2c̄λ f_v) @ WG^T
         self.f_term = (self.k_r * base) @ self.WGt  # constant offsets
         self.f_coef = self.k_r + 1j * rate * self.k_v  # circular: f_v = i w f_r
-        self.all_norm = bool(self.norm.all())
-        self.any_observer = bool(self.observer.any())
-        self.all_observer = bool(self.observer.all())
-        self.any_clamp = bool(self.clamp.any())
-        # collision avoidance
+
+    def _init_collision(self, scs):
+        """The collision avoidance of each member: mode, radii and the pairs it may use."""
+        B, N = self.B, self.N
         self.repel = np.array([s.collision != "none" for s in scs])
         self.any_repel = bool(self.repel.any())
         self.cone = np.array([s.collision == "cone" for s in scs])
@@ -139,16 +179,6 @@ class _Loop:
             if s.collision == "none":
                 pairs[b] = False
         self.pair_mask = pairs
-        self.nc = 2 * N + 3 * L
-        self.size = 2 * self.nc + 3 * N
-        self.pairs = [(a, b) for a in range(N + 1) for b in range(a + 1, N + 1)]
-        self.pair_a = np.array([a for a, _ in self.pairs])
-        self.pair_b = np.array([b for _, b in self.pairs])
-        # Remark 44: the headings computed at the last own sample, φ_d and φ̂
-        self.hold_d = np.array([s.initial_headings for s in scs])
-        self.hold_hat = self.hold_d.copy()
-        self.own_of_link = {int(k): i for i, k in enumerate(self.own)}
-        self.alive = np.ones(B, bool)
 
     # ------------------------------------------------------------------ state
     def parts(self, Y):
@@ -209,19 +239,46 @@ class _Loop:
     def evaluate(self, t, Y, full=False):
         """``Ẏ`` (and, with ``full``, a dict of the signals at ``(t, Y)``)."""
         pos, vd, rh, vh, p, phi, integ, _ = self.parts(Y)
-        N, L = self.N, self.L
         fr, fa, f_term = self.formation(t)
-        # formation law (3.7), in the weighted-link form of sim_validate.model
-        obs = Y[:, 4 * N:2 * self.nc].view(np.complex128)  # [r̂, v̂, p]
+        obs = Y[:, 4 * self.N:2 * self.nc].view(np.complex128)  # [r̂, v̂, p]
+        u_f = self._formation_law(obs, rh, vh, fa, f_term)
+        speed_d = np.abs(vd)
+        heading = np.exp(1j * phi)
+        v = self._speed(vd, speed_d, heading)
+        vel = v * heading
+        r0 = self.r0 + t * self.v0
+        u_r = self.repulsion(r0, pos, vel) if self.any_repel else None
+        u = self._input(u_f, u_r)
+        vd_dot = self._clamped_rate(vd, speed_d, u)
+        zd, direction, e, omega, integ_dot = self._heading_loop(vd, vd_dot, vh, p, integ,
+                                                                heading, fa)
+        if self.any_x_only:
+            omega = np.where(self.x_only, 0.0, omega)
+            integ_dot = np.where(self.x_only, 0.0, integ_dot)
+            e = np.where(self.x_only, 0.0, e)
+        dY = self._derivative(Y, obs, vh, p, vel, vd_dot, v, omega, integ_dot, fa)
+        if not full:
+            return dY
+        phi_hat = np.angle(direction)
+        phi_d = np.angle(zd)
+        return dY, {"u": u, "u_r": np.zeros_like(u) if u_r is None else u_r, "v": v,
+                    "omega": omega, "phi_d": phi_d, "phi_hat": phi_hat, "e_phi": e,
+                    "f_r": np.broadcast_to(fr, u.shape), "r0": r0[:, 0]}
+
+    def _formation_law(self, obs, rh, vh, fa, f_term):
+        """``u_i^f`` of the formation law (3.7), in the weighted-link form of
+        :mod:`sim_validate.model` (plus the offsets' acceleration ``ḟ_v`` when there is one)."""
         if self.shared_gains:
-            u_f = f_term - obs[:, :2 * L] @ self.M
+            u_f = f_term - obs[:, :2 * self.L] @ self.M
         else:
             u_f = f_term - (self.k_r * rh + self.k_v * vh) @ self.Wt
         if fa is not None:
             u_f = u_f + fa
-        # speeds (4.6) and true velocities (4.4)
-        speed_d = np.abs(vd)
-        heading = np.exp(1j * phi)
+        return u_f
+
+    def _speed(self, vd, speed_d, heading):
+        """The robots' speed ``v`` of (4.6) (projection or norm law; signed along x for the
+        ``"x-only"`` runs of §4.7), saturated at ``v_max``."""
         if self.all_norm:
             v = np.minimum(speed_d, self.v_max)  # (4.6)
         else:
@@ -230,15 +287,20 @@ class _Loop:
         if self.any_x_only:  # §4.7: heading 0, signed speed along x
             v = np.where(self.x_only, np.minimum(np.maximum(vd.real, -self.v_max),
                                                  self.v_max), v)
-        vel = v * heading
-        r0 = self.r0 + t * self.v0
-        u_r = self.repulsion(r0, pos, vel) if self.any_repel else None
+        return v
+
+    def _input(self, u_f, u_r):
+        """``u_i = u_i^f + u_i^r`` of (3.15) (along x for ``"x-only"``), ``||u_i|| <= a_max``."""
         u = u_f if u_r is None else u_f + u_r  # (3.15)
         if self.any_x_only:
             u = np.where(self.x_only, u.real + 0j, u)
         if self.any_a_max:  # ||u_i|| <= a_max
             u_abs = np.abs(u)
             u = u * np.minimum(1.0, self.a_max / np.where(u_abs > 0, u_abs, 1.0))
+        return u
+
+    def _clamped_rate(self, vd, speed_d, u):
+        """``v̇_d``: ``u`` less the anti-windup part that increases ``||v_d||`` near ``v_max``."""
         vd_dot = u
         if self.any_clamp:  # anti-windup of the velocity integrator
             ramp = self.clamp * np.minimum(np.maximum(
@@ -247,48 +309,66 @@ class _Loop:
             if ramp.any():
                 radial = np.maximum((vd.conj() * u).real, 0.0)
                 vd_dot = u - ramp * radial / np.where(ramp > 0, speed_d, 1.0) ** 2 * vd
-        # heading loop (§4.9); Remark 44: φ_d = arg(v_d + ε e^{iφ_d,last}) is the heading of
-        # v_d (4.5) when ||v_d|| >> ε and the last desired heading when v_d = 0
+        return vd_dot
+
+    def _heading_loop(self, vd, vd_dot, vh, p, integ, heading, fa):
+        """The heading loop of §4.9: ``z_d``, the estimated heading's direction, the wrapped
+        error ``e_φ``, ``ω`` and ``İ`` (back-calculation anti-windup)."""
+        # Remark 44: φ_d = arg(v_d + ε e^{iφ_d,last}) is the heading of v_d (4.5) when
+        # ||v_d|| >> ε and the last desired heading when v_d = 0
         zd = vd + self.eps * np.exp(1j * self.hold_d)
         zd_abs = np.abs(zd)
         zd_abs = np.where(zd_abs > 0, zd_abs, 1.0)
         phi_d_dot = (zd.conj() * vd_dot).imag / zd_abs**2  # d/dt arg(z_d)
-        KP, KD, w_max = self.KP, self.KD, self.omega_max
         if self.any_observer:
-            # φ̂ = arg(v̂_ii + ε e^{iφ̂_last}): the heading of v̂_ii, the last φ̂ at v̂_ii = 0
-            vo = vh[:, self.own] + self.eps * np.exp(1j * self.hold_hat)
-            vo_dot = -self.theta_sq * p[:, self.own]  # (3.6) on the own link
-            if fa is not None:
-                vo_dot = vo_dot + fa
-            so = np.abs(vo)
-            so = np.where(so > 0, so, 1.0)
-            direction = vo / so
-            phi_hat_dot = (vo.conj() * vo_dot).imag / so**2
-            z = zd * direction.conj()
-            e = np.arctan2(z.imag, z.real)  # wrapped φ_d - φ̂
-            command = KP * e + integ + KD * (phi_d_dot - phi_hat_dot)
-            omega = np.minimum(np.maximum(command, -w_max), w_max)
+            direction, e, omega, command = self._observer_heading(zd, phi_d_dot, vh, p, integ,
+                                                                  fa)
         if not self.all_observer:
-            z = zd * heading.conj()
-            e_t = np.arctan2(z.imag, z.real)
-            # ω = sat(K_P e + I + K_D (φ̇_d - ω)) has the unique solution sat(ω*)
-            omega_t = np.minimum(np.maximum((KP * e_t + integ + KD * phi_d_dot) / (1.0 + KD),
-                                            -w_max), w_max)
-            command_t = KP * e_t + integ + KD * (phi_d_dot - omega_t)
+            true = self._true_heading(zd, phi_d_dot, integ, heading)
             if self.any_observer:
                 sel = self.observer
-                direction = np.where(sel, direction, heading)
-                e = np.where(sel, e, e_t)
-                omega = np.where(sel, omega, omega_t)
-                command = np.where(sel, command, command_t)
+                direction, e, omega, command = (np.where(sel, a, b) for a, b in zip(
+                    (direction, e, omega, command), true))
             else:
-                direction, e, omega, command = heading, e_t, omega_t, command_t
+                direction, e, omega, command = true
         integ_dot = self.KI * e + (omega - command) * self.inv_Tt  # back-calculation
-        if self.any_x_only:
-            omega = np.where(self.x_only, 0.0, omega)
-            integ_dot = np.where(self.x_only, 0.0, integ_dot)
-            e = np.where(self.x_only, 0.0, e)
-        # observers (3.5)-(3.6) with the predictor p = e^{-2θ(t - t_k)} (r̂(t_k) - r_j(t_k))
+        return zd, direction, e, omega, integ_dot
+
+    def _observer_heading(self, zd, phi_d_dot, vh, p, integ, fa):
+        """The PID of §4.9 on the heading ``φ̂`` of the estimated own velocity ``v̂_ii``:
+        ``(direction e^{iφ̂}, e_φ, ω, the unsaturated command)``."""
+        KP, KD, w_max = self.KP, self.KD, self.omega_max
+        # φ̂ = arg(v̂_ii + ε e^{iφ̂_last}): the heading of v̂_ii, the last φ̂ at v̂_ii = 0
+        vo = vh[:, self.own] + self.eps * np.exp(1j * self.hold_hat)
+        vo_dot = -self.theta_sq * p[:, self.own]  # (3.6) on the own link
+        if fa is not None:
+            vo_dot = vo_dot + fa
+        so = np.abs(vo)
+        so = np.where(so > 0, so, 1.0)
+        direction = vo / so
+        phi_hat_dot = (vo.conj() * vo_dot).imag / so**2
+        z = zd * direction.conj()
+        e = np.arctan2(z.imag, z.real)  # wrapped φ_d - φ̂
+        command = KP * e + integ + KD * (phi_d_dot - phi_hat_dot)
+        omega = np.minimum(np.maximum(command, -w_max), w_max)
+        return direction, e, omega, command
+
+    def _true_heading(self, zd, phi_d_dot, integ, heading):
+        """The PID of §4.9 on the true heading ``φ`` (an algebraic loop, solved in closed
+        form): ``(direction e^{iφ}, e_φ, ω, the unsaturated command)``."""
+        KP, KD, w_max = self.KP, self.KD, self.omega_max
+        z = zd * heading.conj()
+        e_t = np.arctan2(z.imag, z.real)
+        # ω = sat(K_P e + I + K_D (φ̇_d - ω)) has the unique solution sat(ω*)
+        omega_t = np.minimum(np.maximum((KP * e_t + integ + KD * phi_d_dot) / (1.0 + KD),
+                                        -w_max), w_max)
+        command_t = KP * e_t + integ + KD * (phi_d_dot - omega_t)
+        return heading, e_t, omega_t, command_t
+
+    def _derivative(self, Y, obs, vh, p, vel, vd_dot, v, omega, integ_dot, fa):
+        """``Ẏ``: the robots (4.4), ``v̇_d``, the observers (3.5)-(3.6) with the predictor
+        ``p = e^{-2θ(t - t_k)} (r̂(t_k) - r_j(t_k))``, ``φ̇ = ω``, ``İ`` and the path length."""
+        N, L = self.N, self.L
         dY = np.empty_like(Y)
         dc = dY[:, :2 * self.nc].view(np.complex128)
         dc[:, :N] = vel  # (4.4)
@@ -307,13 +387,7 @@ class _Loop:
         dr[:, 2 * N:] = np.abs(v)
         if not self.alive.all():
             dY[~self.alive] = 0.0
-        if not full:
-            return dY
-        phi_hat = np.angle(direction)
-        phi_d = np.angle(zd)
-        return dY, {"u": u, "u_r": np.zeros_like(u) if u_r is None else u_r, "v": v,
-                    "omega": omega, "phi_d": phi_d, "phi_hat": phi_hat, "e_phi": e,
-                    "f_r": np.broadcast_to(fr, u.shape), "r0": r0[:, 0]}
+        return dY
 
     def project(self, Y):
         """``v_d <- v_d min(1, v_max/||v_d||)`` for the runs with ``clamp_desired_velocity``.

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import numbers
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -174,10 +175,27 @@ class RobotScenario:
     name: str = "robots"
     description: str = ""
 
-    def __post_init__(self):
-        def put(name, value):
-            object.__setattr__(self, name, value)
+    def __post_init__(self) -> None:
+        N = self._check_graph()
+        self._put("initial_positions", _array(self.initial_positions, (N, 2),
+                                              f"initial_positions ({N} followers)"))
+        self._put("initial_headings", _array(self.initial_headings, (N,),
+                                             f"initial_headings ({N} followers)"))
+        self._check_controller()
+        self._check_sampling()
+        self._check_leader_and_limits()
+        self._check_initial_speeds(N)
+        self._check_formation_and_collision(N)
+        self._check_options()
+        self.formation.check_consistency(N, 2, self.duration)  # (3.3) for callables
+        if self.motion == "x-only":
+            self._check_x_only()
 
+    def _put(self, name, value):
+        object.__setattr__(self, name, value)
+
+    def _check_graph(self):
+        """Resolve an example name to its :class:`~synth.graph.Network`; the number N."""
         graph = self.graph
         if isinstance(graph, str):
             from synth.examples import load_example
@@ -189,12 +207,10 @@ class RobotScenario:
         elif not isinstance(graph, Network):
             raise ScenarioError(f"graph must be a synth.graph.Network or an example name, got "
                                 f"{type(graph).__name__}")
-        put("graph", graph)
-        N = graph.N
-        put("initial_positions", _array(self.initial_positions, (N, 2),
-                                        f"initial_positions ({N} followers)"))
-        put("initial_headings", _array(self.initial_headings, (N,),
-                                       f"initial_headings ({N} followers)"))
+        self._put("graph", graph)
+        return graph.N
+
+    def _check_controller(self):
         if not isinstance(self.gains, Gains):
             raise ScenarioError(f"gains must be a sim_validate.model.Gains, got {self.gains!r}")
         if not isinstance(self.pid, (tuple, list)) or len(self.pid) != 3:
@@ -202,17 +218,22 @@ class RobotScenario:
         pid = (_number(self.pid[0], "PID gain P", "positive"),
                _number(self.pid[1], "PID gain I", "nonnegative"),
                _number(self.pid[2], "PID gain D", "nonnegative"))
-        put("pid", pid)
+        self._put("pid", pid)
+
+    def _check_sampling(self):
         try:
             tau_m, tau_M = validation.sampling_bounds(self.tau_m, self.tau_M)
         except InputError as exc:
             raise ScenarioError(str(exc)) from None
-        put("tau_m", tau_m)
-        put("tau_M", tau_M)
+        self._put("tau_m", tau_m)
+        self._put("tau_M", tau_M)
         if isinstance(self.seed, bool) or not isinstance(self.seed, (numbers.Integral,)) \
                 or self.seed < 0:
             raise ScenarioError(f"seed must be an integer >= 0, got {self.seed!r}")
-        put("seed", int(self.seed))
+        self._put("seed", int(self.seed))
+
+    def _check_leader_and_limits(self):
+        put = self._put
         put("leader_position", _array(self.leader_position, (2,), "leader_position"))
         put("leader_speed", _number(self.leader_speed, "leader_speed", "nonnegative"))
         put("leader_heading", _number(self.leader_heading, "leader_heading"))
@@ -223,6 +244,8 @@ class RobotScenario:
                 and a_max > 0 and not math.isnan(a_max)):
             raise ScenarioError(f"a_max must be a number > 0 (inf for no limit), got {a_max!r}")
         put("a_max", float(a_max))
+
+    def _check_initial_speeds(self, N):
         speeds = np.zeros(N) if self.initial_speeds is None else _array(
             self.initial_speeds, (N,), f"initial_speeds ({N} followers)")
         too_fast = np.flatnonzero(np.abs(speeds) > self.v_max)
@@ -230,16 +253,21 @@ class RobotScenario:
             i = int(too_fast[0])
             raise ScenarioError(f"initial speed of robot {i + 1} is {speeds[i]:g} m/s, above "
                                 f"v_max = {self.v_max:g} m/s")
-        put("initial_speeds", speeds)
+        self._put("initial_speeds", speeds)
+
+    def _check_formation_and_collision(self, N):
         if not isinstance(self.formation, Formation):
             raise ScenarioError(f"formation must be a sim_validate.signals.Formation, got "
                                 f"{type(self.formation).__name__}")
         self.formation.offsets(0.0, N, 2)  # raises ScenarioError on a shape mismatch
         _choice(self.collision, COLLISION_MODES, "collision mode")
         R, r = check_radii(self.R, self.r)
-        put("R", R)
-        put("r", r)
-        put("leader_obstacle", bool(self.leader_obstacle))
+        self._put("R", R)
+        self._put("r", r)
+        self._put("leader_obstacle", bool(self.leader_obstacle))
+
+    def _check_options(self):
+        put = self._put
         _choice(self.motion, MOTIONS, "motion")
         _choice(self.heading_estimate, HEADING_ESTIMATES, "heading estimate")
         _choice(self.speed_law, SPEED_LAWS, "speed law")
@@ -251,20 +279,20 @@ class RobotScenario:
         put("output_dt", _number(self.output_dt, "output_dt", "positive"))
         put("max_step", _number(self.max_step, "max_step", "positive"))
         put("speed_eps", _number(self.speed_eps, "speed_eps", "positive"))
-        self.formation.check_consistency(N, 2, self.duration)  # (3.3) for callables
-        if self.motion == "x-only":
-            bad = np.flatnonzero(self.initial_headings != 0)
-            if bad.size:
-                raise ScenarioError(f"motion 'x-only' needs heading 0, robot {int(bad[0]) + 1} "
-                                    f"has {self.initial_headings[bad[0]]:g} rad")
-            if self.leader_heading != 0:
-                raise ScenarioError(f"motion 'x-only' needs leader heading 0, got "
-                                    f"{self.leader_heading:g} rad")
+
+    def _check_x_only(self):
+        bad = np.flatnonzero(self.initial_headings != 0)
+        if bad.size:
+            raise ScenarioError(f"motion 'x-only' needs heading 0, robot {int(bad[0]) + 1} "
+                                f"has {self.initial_headings[bad[0]]:g} rad")
+        if self.leader_heading != 0:
+            raise ScenarioError(f"motion 'x-only' needs leader heading 0, got "
+                                f"{self.leader_heading:g} rad")
 
     @property
     def N(self) -> int:
         """The number of follower robots."""
-        return int(self.graph.N)
+        return int(cast(Network, self.graph).N)  # a Network after __post_init__
 
     @property
     def leader_velocity(self) -> np.ndarray:
@@ -277,7 +305,7 @@ class RobotScenario:
         t = np.asarray(t, dtype=float)
         return self.leader_position + t[..., None] * self.leader_velocity
 
-    def replace(self, **changes) -> RobotScenario:
+    def replace(self, **changes: Any) -> RobotScenario:
         """A copy with some fields changed (validated again)."""
         import dataclasses
 

@@ -99,12 +99,7 @@ def simulate_robot_batch(scenarios: Iterable[RobotScenario]) -> list[RobotResult
         No scenario, an element that is not a :class:`RobotScenario`, or scenarios that do not
         share the graph or one of the fields above (the message names it).
     """
-    scenarios = list(scenarios)
-    if not scenarios:
-        raise ScenarioError("no scenario to simulate")
-    for sc in scenarios:
-        if not isinstance(sc, RobotScenario):
-            raise ScenarioError(f"expected a RobotScenario, got {type(sc).__name__}")
+    scenarios = _checked_batch(scenarios)
     start_clock = time.perf_counter()
     loop = _Loop(scenarios)
     sc0 = scenarios[0]
@@ -117,11 +112,7 @@ def simulate_robot_batch(scenarios: Iterable[RobotScenario]) -> list[RobotResult
     Y = loop.initial_state()
     records = []
     diverged_at = [None] * loop.B
-    closest_d, closest_k = loop.closest(0.0, Y)
-    closest_t = np.zeros(loop.B)
-    V_pair, A_pair = loop.pair_motion_bounds(scenarios)
-    d_prev = loop.distances(0.0, Y)
-    lower = closest_d.copy()
+    approach = _Approach(loop, scenarios, Y)
     t_now = 0.0
     for b, tb in enumerate(breaks):
         tb = float(tb)
@@ -131,18 +122,7 @@ def simulate_robot_batch(scenarios: Iterable[RobotScenario]) -> list[RobotResult
             t_now = tb
             if not loop.alive.any():
                 break
-            d_all = loop.distances(tb, Y)
-            lower = np.where(loop.alive, np.minimum(
-                lower, _distance_lower_bound(d_prev, d_all, tb - t_prev, V_pair, A_pair)),
-                lower)
-            d_prev = d_all
-            k = np.argmin(d_all, axis=1)
-            d = d_all[np.arange(loop.B), k]
-            closer = loop.alive & (d < closest_d)
-            if closer.any():
-                closest_d = np.where(closer, d, closest_d)
-                closest_k = np.where(closer, k, closest_k)
-                closest_t = np.where(closer, tb, closest_t)
+            approach.update(loop, tb, tb - t_prev, Y)
         if ends[b] > starts[b]:
             Y = loop.reset(tb, Y, ev_link[starts[b]:ends[b]])
             loop.update_hold(Y, ev_link[starts[b]:ends[b]])
@@ -155,12 +135,54 @@ def simulate_robot_batch(scenarios: Iterable[RobotScenario]) -> list[RobotResult
         result = _collect(sc, loop, k, [rec for rec in records if rec[3][k]], schedule,
                           diverged_at[k])
         result.seconds = seconds
-        result.closest_approach = (float(closest_d[k]), loop.pairs[int(closest_k[k])],
-                                   float(closest_t[k]))
-        result.closest_approach_lower_bound = (float(lower[k]) if np.isfinite(lower[k])
-                                               else None)
+        approach.store(result, loop, k)
         results.append(result)
     return results
+
+
+def _checked_batch(scenarios: Iterable[RobotScenario]) -> list[RobotScenario]:
+    """``scenarios`` as a list; an error when it is empty or holds a non-scenario."""
+    scenarios = list(scenarios)
+    if not scenarios:
+        raise ScenarioError("no scenario to simulate")
+    for sc in scenarios:
+        if not isinstance(sc, RobotScenario):
+            raise ScenarioError(f"expected a RobotScenario, got {type(sc).__name__}")
+    return scenarios
+
+
+class _Approach:
+    """The closest approach of each member at the breakpoints, and its lower bound between
+    them (:func:`_distance_lower_bound`)."""
+
+    def __init__(self, loop, scenarios, Y):
+        self.closest_d, self.closest_k = loop.closest(0.0, Y)
+        self.closest_t = np.zeros(loop.B)
+        self.V_pair, self.A_pair = loop.pair_motion_bounds(scenarios)
+        self.d_prev = loop.distances(0.0, Y)
+        self.lower = self.closest_d.copy()
+
+    def update(self, loop, tb, dt, Y):
+        """Take the distances at breakpoint ``tb``, ``dt`` after the previous one."""
+        d_all = loop.distances(tb, Y)
+        self.lower = np.where(loop.alive, np.minimum(
+            self.lower, _distance_lower_bound(self.d_prev, d_all, dt, self.V_pair,
+                                              self.A_pair)), self.lower)
+        self.d_prev = d_all
+        k = np.argmin(d_all, axis=1)
+        d = d_all[np.arange(loop.B), k]
+        closer = loop.alive & (d < self.closest_d)
+        if closer.any():
+            self.closest_d = np.where(closer, d, self.closest_d)
+            self.closest_k = np.where(closer, k, self.closest_k)
+            self.closest_t = np.where(closer, tb, self.closest_t)
+
+    def store(self, result, loop, k):
+        """Set member ``k``'s ``closest_approach`` and its lower bound on ``result``."""
+        result.closest_approach = (float(self.closest_d[k]), loop.pairs[int(self.closest_k[k])],
+                                   float(self.closest_t[k]))
+        result.closest_approach_lower_bound = (float(self.lower[k]) if np.isfinite(self.lower[k])
+                                               else None)
 
 
 def _freeze_diverged(loop, Y, Y_new, limit, tb, diverged_at):
@@ -357,8 +379,8 @@ def compare_collision_modes(scenario: RobotScenario,
         ``{"none": RobotResult, mode: RobotResult, ...}``; each repulsion run carries
         ``path_deviation`` against the ``"none"`` run (see :func:`path_deviation`).
     """
-    modes = [_choice(mode, COLLISION_MODES, "collision mode") for mode in modes]
-    names = ["none", *dict.fromkeys(m for m in modes if m != "none")]
+    chosen = [_choice(mode, COLLISION_MODES, "collision mode") for mode in modes]
+    names = ["none", *dict.fromkeys(m for m in chosen if m != "none")]
     results = simulate_robot_batch([scenario.replace(collision=m) for m in names])
     runs = dict(zip(names, results))
     for mode in names[1:]:

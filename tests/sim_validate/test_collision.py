@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 import sympy as sp
 
-import sim_validate.collision as collision
+import sim_validate.collision.potential_field as collision
 from sim_validate.collision import (
     THESIS_R,
     THESIS_r,

@@ -21,16 +21,16 @@ import yaml
 from sim_validate.cli import main
 from sim_validate.collision import (
     CollisionSettings,
-    _flow_coefficients,
-    _outputs,
-    _Pairs,
     gradient,
     pairwise_distances,
     repulsion,
     run_loop,
     total_potential,
 )
+from sim_validate.collision.loop import _outputs
+from sim_validate.collision.pairs import _Pairs
 from sim_validate.exact import _agent_flow, _link_flow
+from sim_validate.exact import flow_coefficients as _flow_coefficients
 from sim_validate.examples import load_example_scenario, scenario_names, scenario_text
 from sim_validate.exceptions import ScenarioError
 from sim_validate.model import LoopModel

@@ -83,7 +83,7 @@ def test_run_exact_inlines_the_same_phi_coefficients():
     reference = [c for c in chain(ast.parse(inspect.getsource(exact._phi_series)))
                  if c < 0.05]                      # the φ_4 polynomial: 1/15! ... 1/4!
     assert len(reference) == 12
-    tree = ast.parse(inspect.getsource(exact.run_exact))
+    tree = ast.parse(inspect.getsource(exact._closed_form_steps))  # run_exact's steps
     chains = [chain(n.value) for n in ast.walk(tree)
               if isinstance(n, ast.Assign) and getattr(n.targets[0], "id", "") == "p4"
               and isinstance(n.value, ast.BinOp) and len(chain(n.value)) > 1]

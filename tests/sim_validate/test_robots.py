@@ -1,5 +1,5 @@
 """Tests of the robot layer of Chapter 4: :mod:`sim_validate.robots` and
-:mod:`sim_validate.robot_scenarios`.
+:mod:`sim_validate.robots.examples`.
 
 The long closed-loop runs are simulated once per module, as batches that share one sampling
 schedule (:func:`simulate_robot_batch`), and shared by several tests; their durations (40 s)
@@ -15,14 +15,6 @@ import pytest
 from sim_validate.exceptions import ScenarioError
 from sim_validate.model import Gains
 from sim_validate.plots import write_robot_plots
-from sim_validate.robot_scenarios import (
-    SEC_4_10_POSITIONS,
-    SEC_4_11_POSITIONS,
-    SQUARE_OFFSETS,
-    describe_robot_scenario,
-    load_robot_scenario,
-    robot_scenario_names,
-)
 from sim_validate.robots import (
     OMEGA_MAX,
     V_MAX,
@@ -40,6 +32,14 @@ from sim_validate.robots import (
     unicycle_arc,
     unicycle_rhs,
     wrap_angle,
+)
+from sim_validate.robots.examples import (
+    SEC_4_10_POSITIONS,
+    SEC_4_11_POSITIONS,
+    SQUARE_OFFSETS,
+    describe_robot_scenario,
+    load_robot_scenario,
+    robot_scenario_names,
 )
 from sim_validate.signals import Formation
 from synth.graph import Network
@@ -508,7 +508,8 @@ def test_doctests():
     """The examples in the docstrings of both modules run and print what they show."""
     import doctest
 
-    from sim_validate import robot_scenarios, robots
+    from sim_validate import robots
+    from sim_validate.robots import examples as robot_scenarios
     from sim_validate.robots import kinematics, loop, result, scenario, settings, simulation
 
     tried = {}
@@ -516,5 +517,5 @@ def test_doctests():
                    robot_scenarios):
         failures, tried[module.__name__] = doctest.testmod(module)
         assert failures == 0, module.__name__
-    assert tried["sim_validate.robot_scenarios"] > 0
+    assert tried["sim_validate.robots.examples"] > 0
     assert sum(n for name, n in tried.items() if name.startswith("sim_validate.robots")) > 0

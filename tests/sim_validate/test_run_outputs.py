@@ -74,8 +74,8 @@ class _FailingWriter:
 
 
 def _robot_result():
-    from sim_validate.robot_scenarios import load_robot_scenario
     from sim_validate.robots import simulate_robots
+    from sim_validate.robots.examples import load_robot_scenario
 
     return simulate_robots(load_robot_scenario("thesis-sec-4.10-triangle-static",
                                                duration=1.0))

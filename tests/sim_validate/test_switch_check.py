@@ -1,4 +1,4 @@
-"""The switching certificate along simulated runs (sim_validate.switch_check).
+"""The switching certificate along simulated runs (sim_validate.checks.switching).
 
 The envelope ``V(t) <= (Π μ_pq) e^{-2αt} V(0)`` of synth.switched holds for *every* switching
 signal (the average dwell time only decides whether it decays), so it is checked above and
@@ -11,8 +11,8 @@ import json
 import pytest
 from cli_runner import run_cli
 
+from sim_validate.checks.switching import ENVELOPE_RTOL, validate_switching
 from sim_validate.cli import main
-from sim_validate.switch_check import ENVELOPE_RTOL, validate_switching
 from synth.graph import Network
 from synth.switched import certify_switching
 

@@ -1,4 +1,4 @@
-"""The certified collision tube (synth.tube, sim_validate.tube_check): sound against simulation,
+"""The certified collision tube (synth.tube, sim_validate.checks.tube): sound against simulation,
 never certifying a scenario that collides, homogeneous in the initial errors, bad input."""
 
 import dataclasses
@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
+from sim_validate.checks.tube import collision_tube
 from sim_validate.model import LoopModel
 from sim_validate.scenario import load_scenario, parse_scenario
 from sim_validate.simulate import simulate
-from sim_validate.tube_check import collision_tube
 from synth.exceptions import InputError
 from synth.tube import tube_certificate
 

@@ -24,10 +24,10 @@ from sim_validate.schedule import periodic_schedule
 from sim_validate.signals import LeaderInput
 from sim_validate.simulate import simulate
 from sim_validate.validate import DECAY_RTOL, decay_consistent, validate
+from synth.certify.loop import consensus_loop
+from synth.certify.network import certify_network
 from synth.examples import example_text, load_example
 from synth.fileio import dumps_json
-from synth.netcert import certify_network
-from synth.sampled import consensus_loop
 from synth.theorem24 import theorem24
 
 GAINS = ["--theta", "13", "--lambda", "1.2", "--cbar", "1"]

@@ -10,8 +10,9 @@ that :mod:`synth` never imports :mod:`sim_validate`) and calls it with a
   observers starting at zero, leader at rest at the origin), each long enough for the
   certified rate to bring the error down by 10⁶ (between 10 s and 60 s);
 * the verdict on the certificate's claim — ``||ξ(t)|| <= c (1 + t)^{d-1} e^{-αt} ||ξ(0)||`` for
-  the certified rate α and the cascade depth ``d`` (:class:`synth.netcert.NetworkCertificate`):
-  every run converges (final ``Σ||e_i||`` at most 10⁻³ of its peak, no divergence) and the
+  the certified rate α and the cascade depth ``d``
+  (:class:`synth.certify.network.NetworkCertificate`): every run converges (final
+  ``Σ||e_i||`` at most 10⁻³ of its peak, no divergence) and the
   worst measured rate of ``Σ||e_i|| / (1 + t)^{d-1}`` is at least ``(1 - DECAY_RTOL) α`` —
   the test of ``sim-validate validate`` (:func:`sim_validate.validate.decay_consistent`;
   :data:`sim_validate.validate.DECAY_RTOL` states why 20 %).  The plain measured rate of
@@ -23,15 +24,19 @@ that :mod:`synth` never imports :mod:`sim_validate`) and calls it with a
 """
 
 import math
+from typing import Any, cast
 
 import numpy as np
 
-from .lyapunov import bound_2_23
-from .model import Gains
-from .scenario import Scenario, random_initial_state
-from .signals import LeaderInput
-from .simulate import simulate
-from .validate import DECAY_RTOL, decay_consistent, validate
+from synth.design import ValidationRequest
+from synth.graph import Network
+
+from ..lyapunov import bound_2_23
+from ..model import Gains
+from ..scenario import Scenario, random_initial_state
+from ..signals import LeaderInput
+from ..simulate import simulate
+from ..validate import DECAY_RTOL, decay_consistent, validate
 
 __all__ = ["validate_design", "run_duration", "INITIAL_STATES"]
 
@@ -49,7 +54,7 @@ def _finite(x):
     return float(x) if x is not None and math.isfinite(x) else None
 
 
-def run_duration(rate):
+def run_duration(rate: float) -> float:
     """Seconds for a run: ``ln(10⁶)/rate`` rounded up, clipped to [10, 60] s."""
     return float(min(60.0, max(10.0, math.ceil(math.log(DECADES) / rate))))
 
@@ -72,7 +77,7 @@ def _alpha_2_23(request, sampling_seeds):
     return worst
 
 
-def validate_design(request):
+def validate_design(request: ValidationRequest) -> dict[str, Any]:
     """Simulate the design card's recommended gains (see the module docstring).
 
     Parameters
@@ -93,7 +98,8 @@ def validate_design(request):
     gains = Gains(g["theta"], g["lambda"], g["cbar"])
     duration = run_duration(request.certified_rate)
     # the runs of ``sim-validate validate`` with the same seeds, in this process
-    report = validate(request.network, gains, request.tau_M, request.tau_m, runs=request.runs,
+    network = cast(Network, request.network)
+    report = validate(network, gains, request.tau_M, request.tau_m, runs=request.runs,
                       duration=duration, output_dt=OUTPUT_DT, seed=request.seed, jobs=1,
                       cascade_depth=request.cascade_depth)
     runs = report.per_run

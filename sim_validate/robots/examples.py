@@ -55,13 +55,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from .exceptions import ScenarioError
-from .model import Gains
-from .robots import RobotScenario
-from .signals import Formation
+from ..exceptions import ScenarioError
+from ..model import Gains
+from ..signals import Formation
+from .scenario import RobotScenario
 
 __all__ = [
     "RobotScenarioSpec",
@@ -227,7 +228,8 @@ def describe_robot_scenario(name: str) -> str:
     return f"{spec.description} ({spec.source})"
 
 
-def load_robot_scenario(name: str, /, seed: int | None = None, **overrides) -> RobotScenario:
+def load_robot_scenario(name: str, /, seed: int | None = None,
+                        **overrides: Any) -> RobotScenario:
     """Build the embedded scenario ``name``.
 
     Parameters

@@ -4,7 +4,7 @@
 :class:`~sim_validate.scenario.Scenario` — the graph and gains, the sampling bounds, the leader's
 input bound δ_0, the initial formation errors ``(r_i - r_0 - f_i, v_i - v_0)`` and observer
 errors ``(r_j - r̂_l, v_j - v̂_l)`` (links in :class:`~sim_validate.model.LoopModel`'s order,
-which is :func:`synth.sampled.consensus_loop`'s), the formation offsets and the
+which is :func:`synth.certify.loop.consensus_loop`'s), the formation offsets and the
 collision radii — and returns a :class:`synth.tube.TubeCertificate`, or None when the
 scenario has no collision section.  The rotating formation of §3.2.3.2 is a rigid rotation
 about the leader, so its slot distances are those at t = 0; scenarios the theorem does not
@@ -16,12 +16,13 @@ import numpy as np
 
 from synth.tube import TubeCertificate, tube_certificate
 
-from .model import LoopModel
+from ..model import LoopModel
+from ..scenario import Scenario
 
 __all__ = ["collision_tube"]
 
 
-def collision_tube(scenario, method="wirtinger"):
+def collision_tube(scenario: Scenario, method: str = "wirtinger") -> TubeCertificate | None:
     """The :class:`synth.tube.TubeCertificate` of ``scenario`` (None without collisions)."""
     col = scenario.collision
     if col is None:

@@ -20,19 +20,26 @@ worst ``ρ`` and the measured decay of ``Σ ||e_i||`` beside the certified rate
 """
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any, cast
 
 import numpy as np
+from numpy.typing import NDArray
 
+from synth.certify.loop import link_weights
 from synth.exceptions import CertificateError, InputError
-from synth.sampled import link_weights
+from synth.graph import Network
+from synth.progress import Progress
+from synth.switched import SwitchingCertificate
 
-from .model import Gains
-from .scenario import Scenario, random_initial_state
-from .signals import LeaderInput
-from .simulate import simulate
-from .switching import generate_switching
-from .validate import INITIAL_SEED_OFFSET, decay_consistent
+from ..model import Gains
+from ..result import SimulationResult, estimate_decay_rate
+from ..scenario import Scenario, random_initial_state
+from ..signals import LeaderInput
+from ..simulate import simulate
+from ..switching import generate_switching
+from ..validate import INITIAL_SEED_OFFSET, decay_consistent
 
 __all__ = ["envelope_ratios", "SwitchingValidation", "validate_switching", "ENVELOPE_RTOL"]
 
@@ -56,7 +63,8 @@ def _xi(result, k, mode_links, index, c):
     return np.array(parts)
 
 
-def envelope_ratios(result, cert):
+def envelope_ratios(result: SimulationResult,
+                    cert: SwitchingCertificate) -> NDArray[np.float64]:
     """``ρ(t)`` of the module docstring at every output instant of ``result``.
 
     Parameters
@@ -87,6 +95,7 @@ def envelope_ratios(result, cert):
     log_jump = np.concatenate([[0.0], np.cumsum(
         [math.log(cert.jumps[(int(modes[b - 1]), int(modes[b]))]) for b in range(1, modes.size)])])
     m = result.m
+    alpha = cast(float, cert.alpha)  # set on a certified result
     first = int(modes[0])
     V0 = sum(float(x @ cert.P[first] @ x) for x in
              (_xi(result, 0, links[first], index, c) for c in range(m)))
@@ -95,7 +104,7 @@ def envelope_ratios(result, cert):
         b = int(np.searchsorted(times, t, side="right")) - 1
         mode = int(modes[b])
         sq = sum(float(np.sum(_xi(result, k, links[mode], index, c) ** 2)) for c in range(m))
-        bound = math.exp(log_jump[b] - 2 * cert.alpha * t) * V0
+        bound = math.exp(log_jump[b] - 2 * alpha * t) * V0
         out[k] = lam_min[mode] * sq / bound if bound > 0 else (0.0 if sq == 0 else math.inf)
     return out
 
@@ -131,10 +140,10 @@ class SwitchingValidation:
     worst_ratio: float
     worst_measured_rate: float | None
     switchings: int
-    rows: list = field(default_factory=list)
+    rows: list[dict[str, Any]] = field(default_factory=list)
 
     @property
-    def decay_consistent(self):
+    def decay_consistent(self) -> bool | None:
         """Worst measured rate >= (1 - DECAY_RTOL) x certified rate (None when either is
         missing): :func:`sim_validate.validate.decay_consistent`, weak evidence beside the
         envelope, which is the certificate's own statement."""
@@ -142,7 +151,8 @@ class SwitchingValidation:
             return None
         return decay_consistent(self.certified_rate, self.worst_measured_rate)
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
+        """The outcome as a JSON-ready dict."""
         return {"runs": self.runs, "passed": self.passed, "average_dwell": self.average_dwell,
                 "chatter": self.chatter, "dwell": self.dwell,
                 "certified_rate": self.certified_rate, "worst_ratio": self.worst_ratio,
@@ -152,9 +162,12 @@ class SwitchingValidation:
                 "rows": self.rows}
 
 
-def validate_switching(networks, cert, tau_M, tau_m=0.0, runs=20, duration=30.0,
-                       average_dwell=None, chatter=2, dwell=None, output_dt=0.05, seed=0,
-                       leader_v0=0.0, progress=None):
+def validate_switching(
+    networks: Sequence[Network], cert: SwitchingCertificate, tau_M: float, tau_m: float = 0.0,
+    runs: int = 20, duration: float = 30.0, average_dwell: float | None = None,
+    chatter: int = 2, dwell: float | None = None, output_dt: float = 0.05, seed: int = 0,
+    leader_v0: float = 0.0, progress: Progress | None = None,
+) -> SwitchingValidation:
     """Seeded runs of the switched loop, each checked against the certificate's envelope.
 
     Run ``k`` uses the switching seed, the sampling seed ``seed + k`` and the initial-state
@@ -163,12 +176,11 @@ def validate_switching(networks, cert, tau_M, tau_m=0.0, runs=20, duration=30.0,
     (default ``1.05 τ_a^*``), chatter ``N_0 = chatter`` and dwell time ``dwell`` (default
     ``τ_a / 10``): bursts of ``N_0`` switchings as close as the dwell allows.
     """
-    from .result import estimate_decay_rate
-
     if not cert.certified:
         raise CertificateError("the certificate does not certify anything")
     if average_dwell is None:
-        average_dwell = 1.05 * cert.adt_threshold if cert.adt_threshold > 0 else 1.0
+        threshold = cast(float, cert.adt_threshold)  # set on a certified result
+        average_dwell = 1.05 * threshold if threshold > 0 else 1.0
     dwell = average_dwell / 10 if dwell is None else dwell
     gains = Gains(cert.gains["theta"], cert.gains["lambda"], cert.gains["cbar"])
     rate = cert.rate_at(average_dwell)  # None at or below the threshold
@@ -178,8 +190,9 @@ def validate_switching(networks, cert, tau_M, tau_m=0.0, runs=20, duration=30.0,
         signal = generate_switching(len(networks), duration, dwell, average_dwell, chatter,
                                     seed=seed + k)
         r, v = random_initial_state(N, 1, seed + INITIAL_SEED_OFFSET + k)
-        sc = Scenario(list(networks), gains, tau_m, tau_M, duration, output_dt, [0.0],
-                      [leader_v0], LeaderInput.zero(), r, v, seed=seed + k, switching=signal)
+        sc = Scenario(list(networks), gains, tau_m, tau_M, duration, output_dt, np.zeros(1),
+                      np.array([leader_v0], dtype=float), LeaderInput.zero(), r, v, seed=seed + k,
+                      switching=signal)
         res = simulate(sc)
         ratio = float(np.max(envelope_ratios(res, cert))) if not res.diverged else math.inf
         decay = estimate_decay_rate(res.t, res.total_tracking_error())

@@ -20,15 +20,18 @@ With ``--json``, a non-finite ``value`` (an unbounded ratio) is written as the s
 ``"inf"``, ``"-inf"`` or ``"nan"``: JSON has no such numbers.
 """
 
+import argparse
 import math
 import sys
+from collections.abc import Mapping, Sequence
 
 from synth.cliutil import Parser, add_quiet, positive_int, run_main
-from synth.exceptions import EXIT_INPUT, InputError
+from synth.exceptions import EXIT_INPUT, InputError, InternalError
 from synth.fileio import dumps_json
 from synth.progress import progress_for
 
-from .registration import REFUTED, VERIFIED
+from .errata import Erratum
+from .registration import REFUTED, VERIFIED, Check, CheckResult
 
 __all__ = ["get_parser", "main", "summarize", "explained"]
 
@@ -37,7 +40,7 @@ _Parser = Parser
 _count = positive_int
 
 
-def get_parser():
+def get_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="proofs-check", description="Machine-check every step of the proofs "
                      "of Ajwad (2020) and list the errata.")
     parser.add_argument("--only", metavar="REF", help="only checks whose id or thesis reference "
@@ -55,23 +58,31 @@ def get_parser():
     return parser
 
 
-def explained(check, known):
+def explained(check: Check, known: Mapping[str, Erratum]) -> bool:
     """Whether a refuted ``check`` is explained: its erratum is registered and lists the check
     in its evidence.  An undecided check is never explained."""
-    erratum = known.get(check.result.erratum) if check.result.erratum else None
-    return (check.result.status == REFUTED and erratum is not None
+    result = _result(check)
+    erratum = known.get(result.erratum) if result.erratum else None
+    return (result.status == REFUTED and erratum is not None
             and check.id in erratum.evidence)
 
 
-def summarize(checks):
+def summarize(checks: Sequence[Check]) -> tuple[bool, list[Check]]:
     """``(ok, unexplained)``: whether every check is verified or explained (see
     :func:`explained`); ``unexplained`` lists the others (refuted or undecided)."""
     from .errata import errata_by_id
 
     known = errata_by_id()
-    unexplained = [c for c in checks if c.result.status != VERIFIED
+    unexplained = [c for c in checks if _result(c).status != VERIFIED
                    and not explained(c, known)]
     return not unexplained, unexplained
+
+
+def _result(check: Check) -> CheckResult:
+    """The result of a check that has run."""
+    if check.result is None:
+        raise InternalError(f"check {check.id} has not run")
+    return check.result
 
 
 def _value(v):
@@ -89,7 +100,7 @@ def _json_value(v):
     return v
 
 
-def main(argv=None):
+def main(argv: Sequence[str] | None = None) -> int:
     """Run ``proofs-check`` and return the exit status."""
     args = get_parser().parse_args(argv)
     return run_main("proofs-check", _run, args)

@@ -1,9 +1,13 @@
 """Shared, cached inputs of the checks: the default example, its certificates, simulations."""
 
+import os
 from functools import cached_property
 from pathlib import Path
+from typing import Any
 
 import numpy as np
+
+from synth.graph import Network
 
 __all__ = ["Context", "DEFAULT_TAU_M", "DEFAULT_DELTA0", "check_evidence_dir"]
 
@@ -27,24 +31,27 @@ class Context:
         Number of random instances of each property-based check.
     """
 
-    def __init__(self, evidence_dir="proofs-out/evidence", seed=20201201, examples=200):
+    def __init__(self, evidence_dir: str | os.PathLike | None = "proofs-out/evidence",
+                 seed: int = 20201201, examples: int = 200) -> None:
         self.evidence_dir = Path(evidence_dir) if evidence_dir is not None else None
         self.seed = seed
         self.examples = examples
-        self._simulations = {}
+        self._simulations: dict[Any, Any] = {}
 
-    def rng(self, salt):
+    def rng(self, salt: object) -> np.random.Generator:
         """A reproducible generator for the check named ``salt``."""
         digest = sum((k + 1) * ord(ch) for k, ch in enumerate(str(salt)))
         return np.random.default_rng([self.seed, digest])
 
     @cached_property
-    def network(self):
+    def network(self) -> Network:
+        """The default example, the graph of Figure 2.3."""
         from synth.examples import load_example
 
         return load_example("thesis-fig-2.3")
 
-    def theorem24(self, formulas, tau_M=DEFAULT_TAU_M, delta0=DEFAULT_DELTA0):
+    def theorem24(self, formulas: str, tau_M: float = DEFAULT_TAU_M,
+                  delta0: float = DEFAULT_DELTA0) -> Any:
         """Theorem 24 on the default example with a formula set (cached)."""
         key = ("t24", formulas, tau_M, delta0)
         if key not in self._simulations:
@@ -54,7 +61,7 @@ class Context:
                                                formulas=formulas)
         return self._simulations[key]
 
-    def simulate(self, key, scenario, **kwargs):
+    def simulate(self, key: object, scenario: Any, **kwargs: Any) -> Any:
         """``sim_validate.simulate.simulate(scenario)``, cached under ``key``."""
         if key not in self._simulations:
             from sim_validate.simulate import simulate
@@ -62,7 +69,7 @@ class Context:
             self._simulations[key] = simulate(scenario, **kwargs)
         return self._simulations[key]
 
-    def save_evidence(self, name, **arrays):
+    def save_evidence(self, name: str, **arrays: Any) -> str:
         """Save arrays as ``<evidence_dir>/<name>.npz`` and return the path (or a note)."""
         if self.evidence_dir is None:
             return "(evidence not saved: no evidence directory)"
@@ -76,7 +83,7 @@ class Context:
         return str(path)
 
 
-def check_evidence_dir(path):
+def check_evidence_dir(path: str | os.PathLike) -> None:
     """Refuse an evidence folder that cannot be created or written, before any check runs.
 
     Creates ``path`` (and its parents) if needed, then writes and removes a probe file in it:
@@ -88,7 +95,6 @@ def check_evidence_dir(path):
     synth.exceptions.InputError
         When the folder cannot be created or written (exit status 2 on the command line).
     """
-    import os
     import tempfile
 
     from synth.exceptions import InputError

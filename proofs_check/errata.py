@@ -12,6 +12,7 @@ formula sets on the same Ω and gains.
 """
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from synth.exceptions import InternalError
 
@@ -39,7 +40,7 @@ class Erratum:
     #: a hypothesis the correction adds to the theorem ("" when none)
     condition: str = ""
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.severity not in SEVERITIES:
             raise InternalError(f"{self.id}: unknown severity {self.severity!r}")
 
@@ -166,12 +167,12 @@ ERRATA = [
 ]
 
 
-def errata_by_id():
+def errata_by_id() -> dict[str, Erratum]:
     """``{id: Erratum}`` including the errata other modules register (see :func:`register`)."""
     return {e.id: e for e in ERRATA}
 
 
-def register(erratum):
+def register(erratum: Erratum) -> Erratum:
     """Add an erratum (used by the modules that check §3.3 and Appendices C-D, and Lemmas)."""
     if erratum.id in errata_by_id():
         raise InternalError(f"duplicate erratum {erratum.id}")
@@ -192,7 +193,7 @@ def _change(new, old):
     return f" (x{r:.3g})"
 
 
-def consequences(ctx):
+def consequences(ctx: Any) -> dict[str, str]:
     """``{erratum id: consequence text}`` on the default example (computed, not typed in)."""
     t24 = ctx.theorem24("corrected")
     diffs = {d["name"]: d for d in t24.formula_differences("thesis")}

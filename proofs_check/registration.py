@@ -9,7 +9,9 @@ them, so that no module imports one that imports it.
 
 import time
 import traceback
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
+from typing import Any, TypeVar
 
 from synth.exceptions import InternalError
 
@@ -20,6 +22,8 @@ VERIFIED = "verified"
 REFUTED = "refuted"
 UNDECIDED = "undecided"
 STATUSES = (VERIFIED, REFUTED, UNDECIDED)
+#: A check's function, ``function(context) -> CheckResult`` (returned as is by :func:`check`).
+CheckFunction = TypeVar("CheckFunction", bound=Callable[..., Any])
 
 
 @dataclass
@@ -45,7 +49,7 @@ class CheckResult:
     erratum: str | None = None
     evidence: str | None = None
 
-    def __post_init__(self):
+    def __post_init__(self) -> None:
         if self.status not in STATUSES:
             raise InternalError(f"unknown status {self.status!r}")
 
@@ -57,12 +61,12 @@ class Check:
     id: str
     refs: tuple
     kind: str
-    function: object = field(repr=False)
+    function: Callable[[Any], Any] = field(repr=False)
     title: str = ""
     result: CheckResult | None = None
     seconds: float = 0.0
 
-    def run(self, context):
+    def run(self, context: Any) -> CheckResult:
         start = time.perf_counter()
         try:
             result = self.function(context)
@@ -76,7 +80,7 @@ class Check:
         self.seconds = time.perf_counter() - start
         return result
 
-    def as_dict(self):
+    def as_dict(self) -> dict[str, Any]:
         r = self.result
         return {"id": self.id, "refs": list(self.refs), "kind": self.kind,
                 "status": r.status if r else None, "detail": r.detail if r else self.title,
@@ -85,16 +89,17 @@ class Check:
 
 
 #: Every registered check, by id, in registration order.
-CHECKS = {}
+CHECKS: dict[str, Check] = {}
 
 
-def check(id, refs, kind, title=""):
+def check(id: str, refs: str | Iterable[str], kind: str,
+          title: str = "") -> Callable[[CheckFunction], CheckFunction]:
     """Decorator registering ``function(context) -> CheckResult`` as a check."""
     if kind not in ("symbolic", "numeric", "trajectory"):
         raise InternalError(f"unknown kind {kind!r}")
     refs = (refs,) if isinstance(refs, str) else tuple(refs)
 
-    def register(function):
+    def register(function: CheckFunction) -> CheckFunction:
         if id in CHECKS:
             raise InternalError(f"duplicate check id {id!r}")
         doc = (function.__doc__ or "").strip()

@@ -19,6 +19,9 @@ never explained: the command line exits non-zero on either.  The theorems' verdi
 from these results by :mod:`proofs_check.verdicts`.
 """
 
+from synth.progress import Progress
+
+from .context import Context
 from .registration import CHECKS, REFUTED, STATUSES, UNDECIDED, VERIFIED, Check, CheckResult, check
 
 __all__ = ["VERIFIED", "REFUTED", "UNDECIDED", "STATUSES", "CheckResult", "Check", "check",
@@ -33,20 +36,19 @@ def _matches(chk, only):
         chk.id.startswith(needle)
 
 
-def select(only=None):
+def select(only: str | None = None) -> list[Check]:
     """The checks whose id or a reference matches ``only`` (all when ``None``)."""
     _load()
     return [c for c in CHECKS.values() if _matches(c, only)]
 
 
-def run_checks(only=None, context=None, progress=None):
+def run_checks(only: str | None = None, context: Context | None = None,
+               progress: Progress | None = None) -> list[Check]:
     """Run the selected checks and return them (each with its ``result``).
 
     ``progress`` is a :class:`synth.progress.Progress` (or ``None`` for silence): it advances
     by one per check and shows the id of the check being run.
     """
-    from .context import Context
-
     context = context or Context()
     selected = select(only)
     for chk in selected:

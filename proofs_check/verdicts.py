@@ -25,9 +25,14 @@ and fails when the shipped one differs (a verdict edited by hand, or a check who
 changed); the test suite does the same.
 """
 
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from typing import Any
+
 from synth.exceptions import InputError, InternalError
 
-from .registration import REFUTED, UNDECIDED
+from .errata import Erratum
+from .registration import REFUTED, UNDECIDED, Check, CheckResult
 
 __all__ = ["PROOFS", "FORMULA_SETS", "decide", "compute_verdicts", "stale_verdicts",
            "write_verdicts"]
@@ -76,7 +81,8 @@ def _erratum_of(result, known, check_id):
     return erratum if erratum is not None and check_id in erratum.evidence else None
 
 
-def decide(theorem, formulas, results, errata):
+def decide(theorem: str, formulas: str, results: Mapping[str, CheckResult],
+           errata: Mapping[str, Erratum]) -> dict[str, Any]:
     """The verdict on ``theorem`` under formula set ``formulas`` (the rule of the module).
 
     Parameters
@@ -106,27 +112,8 @@ def decide(theorem, formulas, results, errata):
         raise InternalError(f"{theorem}: the checks {', '.join(missing)} were not run")
     refuted = [c for c in steps if results[c].status == REFUTED]
     undecided = [c for c in steps if results[c].status == UNDECIDED]
-    failing, corrected, open_corrections, conditions = [], [], [], []
-    for check_id in refuted:
-        erratum = _erratum_of(results[check_id], errata, check_id)
-        if erratum is None:
-            failing.append((check_id, None, "an unexplained refutation"))
-            continue
-        if formulas == "thesis" and erratum.severity in _SEVERE:
-            failing.append((check_id, erratum.id, f"a {erratum.severity} erratum"))
-            continue
-        if not erratum.corrected_by:
-            failing.append((check_id, erratum.id, "no verified correction"))
-            continue
-        outcome = {results[c].status for c in erratum.corrected_by}
-        if REFUTED in outcome:
-            failing.append((check_id, erratum.id, "its correction is refuted"))
-        elif UNDECIDED in outcome:
-            open_corrections.append((check_id, erratum.id))
-        else:
-            corrected.append(erratum.id)
-            if erratum.condition and erratum.condition not in conditions:
-                conditions.append(erratum.condition)
+    failing, corrected, open_corrections, conditions = _classify(refuted, formulas, results,
+                                                                 errata)
     verdict = {"steps": len(steps), "refuted": refuted, "undecided": undecided}
     if failing:
         ids = _unique(e for _, e, _ in failing if e)
@@ -148,6 +135,41 @@ def decide(theorem, formulas, results, errata):
                 reason=reason)
 
 
+def _classify(refuted, formulas, results, errata):
+    """Sort the refuted steps: ``(failing, corrected, open_corrections, conditions)`` —
+    ``(check, erratum or None, why)`` of the steps that fail, the errata whose verified
+    correction repairs a step, ``(check, erratum)`` of corrections still undecided, and the
+    hypotheses the corrections add (in order, without repeats)."""
+    failing, corrected, open_corrections, conditions = [], [], [], []
+    for check_id in refuted:
+        erratum = _erratum_of(results[check_id], errata, check_id)
+        why = _failure(erratum, formulas)
+        if why is not None:
+            failing.append((check_id, erratum.id if erratum is not None else None, why))
+            continue
+        outcome = {results[c].status for c in erratum.corrected_by}
+        if REFUTED in outcome:
+            failing.append((check_id, erratum.id, "its correction is refuted"))
+        elif UNDECIDED in outcome:
+            open_corrections.append((check_id, erratum.id))
+        else:
+            corrected.append(erratum.id)
+            if erratum.condition and erratum.condition not in conditions:
+                conditions.append(erratum.condition)
+    return failing, corrected, open_corrections, conditions
+
+
+def _failure(erratum, formulas):
+    """Why a refuted step fails before its correction is looked at (None: it may not)."""
+    if erratum is None:
+        return "an unexplained refutation"
+    if formulas == "thesis" and erratum.severity in _SEVERE:
+        return f"a {erratum.severity} erratum"
+    if not erratum.corrected_by:
+        return "no verified correction"
+    return None
+
+
 def _unique(items):
     out = []
     for item in items:
@@ -156,7 +178,7 @@ def _unique(items):
     return out
 
 
-def compute_verdicts(checks):
+def compute_verdicts(checks: Iterable[Check]) -> dict[str, dict[str, dict[str, Any]]]:
     """``{theorem: {formula set: verdict}}`` from run checks (see :func:`decide`).
 
     ``checks`` are :class:`proofs_check.registry.Check` objects that have run; every step of
@@ -175,13 +197,14 @@ def compute_verdicts(checks):
                       for formulas in FORMULA_SETS} for theorem in PROOFS}
 
 
-def table(verdicts):
+def table(verdicts: Mapping[str, Any]) -> dict[str, Any]:
     """The JSON document ``synth/data/verdicts.json`` holds for ``verdicts``."""
     return {"generated_by": "proofs-check --write-verdicts",
             "rule": "proofs_check.verdicts.decide", "verdicts": verdicts}
 
 
-def stale_verdicts(verdicts, path=None):
+def stale_verdicts(verdicts: Mapping[str, Mapping[str, Any]],
+                   path: str | Path | None = None) -> list[tuple[str, str]]:
     """The ``(theorem, formula set)`` pairs where the table at ``path`` (default: the one
     :mod:`synth.guarantees` reads) differs from ``verdicts``."""
     from synth.guarantees import load_table
@@ -191,7 +214,8 @@ def stale_verdicts(verdicts, path=None):
             if shipped.get(theorem, {}).get(formulas) != verdicts[theorem][formulas]]
 
 
-def write_verdicts(verdicts, path=None):
+def write_verdicts(verdicts: Mapping[str, Any],
+                   path: str | Path | None = None) -> str | Path:
     """Write the table atomically to ``path`` (default: the file :mod:`synth.guarantees` reads).
     """
     from synth.fileio import write_json

@@ -27,10 +27,13 @@ swapped with respect to its own, correct, first formula) and ``E-L16-alpha`` (Le
 """
 
 import math
+from collections.abc import Sequence
 from fractions import Fraction
+from typing import Any
 
 import numpy as np
 import sympy as sp
+from numpy.typing import NDArray
 from scipy.optimize import linear_sum_assignment
 
 from synth.exceptions import InputError
@@ -171,7 +174,8 @@ def _is_zero(expr):
 
 
 # ============================================================================ Lemma 14
-def random_m_matrix(rng, n, kind="dense"):
+def random_m_matrix(rng: np.random.Generator, n: int,
+                    kind: str = "dense") -> NDArray[np.float64]:
     """A random nonsingular M-matrix (Definition 13) of size ``n``.
 
     The semipositivity construction: draw a non-negative off-diagonal part ``N``, a positive
@@ -1241,7 +1245,8 @@ def _clenshaw_curtis(x):
     return np.linalg.solve(V, moments)
 
 
-def extremal_dde(b, c, k, y0, delta, T, nodes=14, substeps=None):
+def extremal_dde(b: float, c: float, k: float, y0: float, delta: float, T: float,
+                 nodes: int = 14, substeps: int | None = None) -> dict[str, Any]:
     """Solve ``y'(t) = -b y(t) + c ∫_{t-δ}^t y(s) ds + k``, ``y = y0`` on ``[-δ, 0]``.
 
     This is (2.1) with equality for ``v1 ≡ 0`` and ``y = v2²``.  With ``Y(t) = ∫_{t-δ}^t y``
@@ -1443,7 +1448,7 @@ def _check_lemma16_dde(context):
 
 
 # ============================================================================ Lemma 18
-def is_hurwitz(coefficients):
+def is_hurwitz(coefficients: Sequence[int | Fraction]) -> bool:
     """Routh–Hurwitz: whether every root of the polynomial has negative real part (exact).
 
     Parameters

@@ -11,6 +11,7 @@ every matrix of the proof is ``X ⊗ I_m`` and the inequalities hold componentwi
 """
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -57,7 +58,7 @@ def _network(rng, N):
 class Instance:
     """A random instance of the quantities of Step 4 (see the module docstring)."""
 
-    def __init__(self, rng):
+    def __init__(self, rng: np.random.Generator) -> None:
         from sim_validate.model import links_and_weights
         from synth.omega import omega_closed_form
 
@@ -84,27 +85,27 @@ class Instance:
         self.xb = {link: rng.normal(size=2) * float(10 ** rng.uniform(-3, 3))
                    for link in self.links}
         u0 = rng.normal(size=1)
-        self.u0 = u0 / max(np.linalg.norm(u0), 1e-300) * self.delta0 * rng.random()
+        self.u0 = u0 / max(float(np.linalg.norm(u0)), 1e-300) * self.delta0 * rng.random()
         self.z = {link: float(rng.normal() * 10 ** rng.uniform(-3, 3)) for link in self.links}
         self.GD = np.diag([self.lam**2, self.lam * self.theta])  # Γ_λ Δ_θ^-1
 
     # ---- the quantities of Step 4
-    def Vc(self):
+    def Vc(self) -> float:
         return float(sum(w * e @ Q @ e for w, e in zip(self.omega, self.eb)))  # (A.4)
 
-    def Vo_link(self, link):
+    def Vo_link(self, link: tuple[int, int]) -> float:
         x = self.xb[link]
         return float(x @ P @ x)  # (A.5)
 
-    def Vo(self):
+    def Vo(self) -> float:
         return float(sum(self.Vo_link(link) for link in self.links))  # (A.6), s_ij = 1 on links
 
-    def u(self, j):
+    def u(self, j: int) -> float:
         """Follower j's input (2.17), written in the coordinates of Step 2 (j = 1..N):
         ``u_j = -c̄ K_c (Σ_k h_jk (ē_k + Γ_λΔ_θ^{-1} x̄_jk) - b_j Γ_λΔ_θ^{-1} x̄_j0)``.
 
         A deliberate second implementation of the control law, in the scaled coordinates the
-        proof uses (the first is :func:`synth.sampled.consensus_loop`); the test
+        proof uses (the first is :func:`synth.certify.loop.consensus_loop`); the test
         ``tests/proofs_check/test_numeric.py`` ties the two (relative 1e-12)."""
         H = self.H
         acc = np.zeros(2)
@@ -115,7 +116,7 @@ class Instance:
             acc -= self.b[j - 1] * (self.GD @ self.xb[(j, 0)])
         return -self.cbar * float((K_c @ acc)[0])
 
-    def constants(self):
+    def constants(self) -> dict[str, Any]:
         """k1, k̄2, ..., k6 of Step 4, evaluated by the formulas ``synth`` prints (formula set
         ``thesis``, :mod:`synth.formulas`) on this instance, so that every Step-4 check
         exercises them."""
@@ -133,12 +134,12 @@ class Instance:
                                                 "k6_bar", "k3", "k4", "k5", "k6")}
 
 
-def random_instance(rng):
+def random_instance(rng: np.random.Generator) -> Instance:
     """A fresh :class:`Instance`."""
     return Instance(rng)
 
 
-def ratio(lhs, rhs):
+def ratio(lhs: float, rhs: float) -> float:
     """How close ``lhs <= rhs`` is to failing: ``lhs/rhs`` for ``rhs > 0``, ``rhs/lhs`` when
     both are negative (so ``-2 <= -1`` gives 0.5), 1 for ``0 <= 0`` and ``inf`` when
     ``lhs > 0 >= rhs``.  Values above 1 are violations."""

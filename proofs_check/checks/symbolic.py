@@ -7,6 +7,8 @@ are small but generic (symbolic weights ``a_ij``, ``b_i``), and ``m = 1`` suffic
 every matrix of the proof is ``X ⊗ I_m``.
 """
 
+from typing import Any
+
 import sympy as sp
 
 from ..registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
@@ -14,7 +16,7 @@ from ..registration import REFUTED, UNDECIDED, VERIFIED, CheckResult, check
 __all__ = ["is_zero", "matrices"]
 
 
-def is_zero(expr):
+def is_zero(expr: Any) -> bool | None:
     """Three-valued zero test: True, False (a rational point where it is not 0) or None."""
     M = sp.Matrix(expr) if isinstance(expr, (list, sp.MatrixBase)) else sp.Matrix([expr])
     simplified = M.applyfunc(lambda e: sp.simplify(sp.expand(e)))
@@ -38,7 +40,7 @@ def _verdict(ok, what, counterexample=""):
     return CheckResult(UNDECIDED, f"{what}: sympy could not decide")
 
 
-def matrices():
+def matrices() -> dict[str, Any]:
     """Exact ``A, B, C, P, Q, K_o, K_c`` (m = 1) and the symbols θ, λ, c̄ (positive)."""
     from synth.riccati import observer_controller_matrices
 

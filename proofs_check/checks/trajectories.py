@@ -22,9 +22,11 @@ refutation and its trajectory is saved as evidence.
 """
 
 import math
+from typing import Any
 
 import numpy as np
 
+from ..context import Context
 from ..registration import REFUTED, VERIFIED, CheckResult, check
 
 __all__ = ["RUNS", "run_series"]
@@ -32,7 +34,7 @@ __all__ = ["RUNS", "run_series"]
 #: Relative tolerance of the trajectory checks (the delay integrals are approximated).
 TOLERANCE = 1e-6
 
-RUNS = {
+RUNS: dict[str, dict[str, Any]] = {
     "certified": {"tau_M": 0.1, "tau_m": 0.01, "duration": 2.0, "output_dt": 1e-3},
     "certified-fast": {"tau_M": 1e-4, "tau_m": 5e-5, "duration": 0.03, "output_dt": 1e-6},
     "thesis": {"tau_M": 0.1, "tau_m": 0.01, "duration": 2.0, "output_dt": 1e-3,
@@ -48,7 +50,7 @@ def _delay(t, f, window):
     return np.stack([delay_integral(t, f[:, k], window) for k in range(f.shape[1])], axis=1)
 
 
-def run_series(ctx, name):
+def run_series(ctx: Context, name: str) -> dict[str, Any]:
     """Simulate run ``name`` of :data:`RUNS` and evaluate everything the checks need (cached)."""
     key = ("series", name)
     if key in ctx._simulations:
@@ -69,7 +71,7 @@ def run_series(ctx, name):
     net = ctx.network
     r, v = random_initial_state(net.N, 1, 3)
     sc = Scenario([net], Gains(theta, lam, cbar), spec["tau_m"], spec["tau_M"],
-                  spec["duration"], spec["output_dt"], [0.0], [1.0],
+                  spec["duration"], spec["output_dt"], np.zeros(1), np.ones(1),
                   LeaderInput.sinusoid(0.0625, 0.25), r, v, seed=1)
     res = ctx.simulate(("run", name), sc)
     S = lyapunov_series(res, thm.omega.omega)

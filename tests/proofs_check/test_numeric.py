@@ -3,7 +3,7 @@
 ``proofs_check.checks.numeric.Instance`` writes the control law (2.17) and the tracking-error
 dynamics in the scaled coordinates of Steps 2-3 (ē_i = Γ_λ e_i, x̄_l = Δ_θ x̃_l): a deliberate second
 implementation.  Here both are evaluated on random instances against the loop of
-:func:`synth.sampled.consensus_loop` mapped back to the original coordinates.  Tolerance:
+:func:`synth.certify.loop.consensus_loop` mapped back to the original coordinates.  Tolerance:
 relative 1e-12 of the largest term — the two sides differ by a diagonal scaling and the order
 of a few sums (rounding near 1e-15 of the terms' size); a gain c̄ changed by 1e-9 fails.
 """
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from proofs_check.checks import numeric
+from synth.certify.loop import consensus_loop, link_weights
 from synth.riccati import observer_controller_matrices
-from synth.sampled import consensus_loop, link_weights
 
 AGREEMENT = 1e-12
 

@@ -15,10 +15,10 @@ DOCS = ROOT / "docs"
 
 #: (page, object id) pairs that the API reference must contain.
 API_OBJECTS = [
-    ("api/synth.netcert.html", "synth.netcert.certify_network"),
-    ("api/synth.netcert.html", "synth.netcert.tune"),
+    ("api/synth.certify.network.html", "synth.certify.network.certify_network"),
+    ("api/synth.certify.tune.html", "synth.certify.tune.tune"),
     ("api/synth.theorem24.html", "synth.theorem24.theorem24"),
-    ("api/synth.certify.html", "synth.certify.certify"),
+    ("api/synth.certify.search.html", "synth.certify.search.certify"),
     ("api/sim_validate.simulate.html", "sim_validate.simulate.simulate"),
     ("api/sim_validate.exact.html", "sim_validate.exact.run_exact"),
     ("api/proofs_check.errata.html", "proofs_check.errata.Erratum"),

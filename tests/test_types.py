@@ -18,51 +18,9 @@ from project_modules import ROOT, module_paths
 
 #: Modules whose public API is not annotated yet (issue 16, still open), one per line: delete a
 #: module's line when it is done.
-NOT_YET = {
-    "synth.attack",
-    "synth.campaign",
-    "synth.certify",
-    "synth.collision",
-    "synth.dense",
-    "synth.netcert",
-    "synth.sampled",
-    "synth.spectral",
-    "synth.splitloop",
-    "synth.sweep",
-    "synth.switched",
-    "sim_validate.cli",
-    "sim_validate.collision",
-    "sim_validate.design_check",
-    "sim_validate.exact",
-    "sim_validate.examples",
-    "sim_validate.lyapunov",
-    "sim_validate.model",
-    "sim_validate.plots.figures",
-    "sim_validate.plots.validation",
-    "sim_validate.reference",
-    "sim_validate.result",
-    "sim_validate.robot_scenarios",
-    "sim_validate.robots.scenario",
-    "sim_validate.scenario",
-    "sim_validate.schedule",
-    "sim_validate.signals",
-    "sim_validate.simulate",
-    "sim_validate.switch_check",
-    "sim_validate.tube_check",
-    "sim_validate.validate",
-    "proofs_check.checks.lemmas",
-    "proofs_check.checks.numeric",
-    "proofs_check.checks.symbolic",
-    "proofs_check.checks.trajectories",
-    "proofs_check.cli",
-    "proofs_check.context",
-    "proofs_check.errata",
-    "proofs_check.registration",
-    "proofs_check.registry",
-    "proofs_check.verdicts",
-}
+NOT_YET: set[str] = set()
 #: The packages ``mypy`` checks (with ``-p``).
-MYPY_PACKAGES = ("synth",)
+MYPY_PACKAGES = ("synth", "sim_validate", "proofs_check")
 MODULES = module_paths()
 ANNOTATED = sorted(set(MODULES) - NOT_YET)
 

@@ -243,10 +243,12 @@ CONCLUSIONS = {
             close(r["passed above"], r["runs above"]), below(0, r["runs above"]),
             at_most(r["ENVELOPE_RTOL"], 1e-9),
             at_most(r["worst rho above"], 1 + r["ENVELOPE_RTOL"]),
-            at_most(r["worst rho above"], 3.1e-3)),      # §6: "rho <= 3.1e-3"
-        # §5 and §6: kappa ≈ 2e6, certified rate ≈ 0.012 1/s, the runs decay at about 0.4 1/s
+            at_most(r["worst rho above"], 5e-3)),      # §6: "rho <= 5e-3"
+        # §5 and §6: kappa ≈ 2e6, certified rate ≈ 0.012 1/s, the runs decay at about 0.4 1/s.
+        # kappa (and rho above) belong to one solution of the LMIs, which the solver's path picks:
+        # 2.0e6 on one machine, 1.85e6 on another with the same packages, hence rel 0.15
         "the envelope's constants and rates, as the text states them": lambda r: (
-            close(r["kappa"], 2e6, rel=0.05), close(r["certified rate above"], 0.012, abs=5e-4),
+            close(r["kappa"], 2e6, rel=0.15), close(r["certified rate above"], 0.012, abs=5e-4),
             close(r["certified rate above"],
                   r["alpha"] - math.log(r["mu"]) / (2 * 1.05 * r["tau_a*"]), rel=1e-6),
             close(r["slowest measured rate above"], 0.4, abs=0.1)),
@@ -258,7 +260,7 @@ CONCLUSIONS = {
             1 - 1e-9, r["adt bound / envelope"]),
         "the envelope holds below the threshold too": lambda r: (
             below(0, r["runs below"]), at_most(r["worst rho below"], 1 + r["ENVELOPE_RTOL"]),
-            at_most(r["worst rho below"], 3.1e-3),      # §6: "rho <= 3.1e-3", these runs too
+            at_most(r["worst rho below"], 5e-3),      # §6: "rho <= 5e-3", these runs too
             below(0, r["envelope growth run 0 below"])),
     },
     "05-": {

@@ -13,7 +13,7 @@ import math
 import time
 import warnings
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
@@ -181,6 +181,43 @@ def _report(progress, status):
         progress.update(1, status=status)
 
 
+def _largest_certified(check: Callable[[float], Certificate], lo: float, lo_cert: Certificate,
+                       hi: float, *, growth: float, rel_tol: float, max_steps: int,
+                       ceiling: float = math.inf, floor: float = 0.0, quantity: str,
+                       unit: str, progress: Progress | None) -> tuple[float, Certificate]:
+    """The bracket-then-bisect search of :func:`max_tau_M` and :func:`decay_rate`.
+
+    ``check(lo)`` is certified (``lo_cert``).  First ``hi`` is multiplied by ``growth`` until
+    ``check(hi)`` fails (the search gives up growing and returns the last certified value once
+    ``hi`` exceeds ``ceiling``); then the bracket ``[lo, hi]`` is halved until
+    ``hi - lo <= rel_tol max(lo, floor)``.  At ``lo = 0`` (only ``α = 0`` certified) the trial
+    point is ``hi / 4``, a geometric approach to 0, and the search stops below ``hi = 1e-8``.
+    At most ``max_steps`` certificates are solved in all; every value returned was certified.
+    """
+    steps = 0
+    while steps < max_steps:  # grow until not certified
+        cert = check(hi)
+        steps += 1
+        _report(progress, f"{quantity} in [{lo:.4g}, >{hi:.4g}] {unit}")
+        if not cert.certified:
+            break
+        lo, lo_cert, hi = hi, cert, hi * growth
+        if hi > ceiling:
+            return lo, lo_cert
+    while hi - lo > rel_tol * max(lo, floor) and steps < max_steps:
+        mid = (lo + hi) / 2 if lo > 0 else hi / 4
+        cert = check(mid)
+        steps += 1
+        if cert.certified:
+            lo, lo_cert = mid, cert
+        else:
+            hi = mid
+        _report(progress, f"{quantity} in [{lo:.4g}, {hi:.4g}] {unit}")
+        if lo == 0 and hi < 1e-8:  # only α = 0: the rate is 0 to every useful precision
+            break
+    return lo, lo_cert
+
+
 def max_tau_M(system: SampledDataSystem, tau_m: float = 0.0, method: str = "wirtinger",
               alpha: float = 0.0, hi: float | None = None, rel_tol: float = 1e-3,
               segments: int = 32, max_steps: int = 40, start: float | None = None,
@@ -219,28 +256,11 @@ def max_tau_M(system: SampledDataSystem, tau_m: float = 0.0, method: str = "wirt
             lo *= 10
         else:
             return None, None
-    lo_cert = cert
-    hi = hi or 2 * lo
-    steps = 0
-    while steps < max_steps:  # grow until infeasible
-        cert = certify(system, hi, tau_m, method, alpha, segments)
-        steps += 1
-        _report(progress, f"tau_M in [{lo:.4g}, >{hi:.4g}] s")
-        if not cert.certified:
-            break
-        lo, lo_cert, hi = hi, cert, hi * 2
-        if hi > 1e6:
-            return lo, lo_cert
-    while hi - lo > rel_tol * lo and steps < max_steps:
-        mid = (lo + hi) / 2
-        cert = certify(system, mid, tau_m, method, alpha, segments)
-        steps += 1
-        if cert.certified:
-            lo, lo_cert = mid, cert
-        else:
-            hi = mid
-        _report(progress, f"tau_M in [{lo:.4g}, {hi:.4g}] s")
-    return lo, lo_cert
+    assert cert is not None   # certified above
+    return _largest_certified(lambda tau: certify(system, tau, tau_m, method, alpha, segments),
+                              lo, cert, hi or 2 * lo, growth=2.0, rel_tol=rel_tol,
+                              max_steps=max_steps, ceiling=1e6, quantity="tau_M", unit="s",
+                              progress=progress)
 
 
 def decay_rate(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0,
@@ -271,26 +291,9 @@ def decay_rate(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0,
             return None, cert0
         lo, lo_cert = 0.0, cert0
         hi = 1.0
-    steps = 0
-    while steps < max_steps:
-        cert = certify(system, tau_M, tau_m, method, hi, segments)
-        steps += 1
-        _report(progress, f"alpha in [{lo:.4g}, >{hi:.4g}] 1/s")
-        if not cert.certified:
-            break
-        lo, lo_cert, hi = hi, cert, hi * 4
-    while hi - lo > rel_tol * max(lo, 1e-9) and steps < max_steps:
-        mid = (lo + hi) / 2 if lo > 0 else hi / 4
-        cert = certify(system, tau_M, tau_m, method, mid, segments)
-        steps += 1
-        if cert.certified:
-            lo, lo_cert = mid, cert
-        else:
-            hi = mid
-        _report(progress, f"alpha in [{lo:.4g}, {hi:.4g}] 1/s")
-        if lo == 0 and hi < 1e-8:
-            break
-    return lo, lo_cert
+    return _largest_certified(lambda a: certify(system, tau_M, tau_m, method, a, segments),
+                              lo, lo_cert, hi, growth=4.0, rel_tol=rel_tol, max_steps=max_steps,
+                              floor=1e-9, quantity="alpha", unit="1/s", progress=progress)
 
 
 #: Fractions of the certified decay rate at which :func:`input_certificates` seeks the

@@ -6,24 +6,20 @@ Each is a scenario file in ``sim_validate/data/scenarios`` (the format of
 """
 
 import re
-from importlib import resources
 
 from synth.graph import parse_text
 
 from .exceptions import ScenarioError
+from .inheritance import embedded_names, embedded_text
 from .scenario import Scenario, parse_scenario
 
 __all__ = ["scenario_names", "scenario_text", "load_example_scenario", "resolve_scenario"]
 
 
-def _folder():
-    return resources.files("sim_validate").joinpath("data", "scenarios")
-
-
 def scenario_names() -> list[str]:
     """Names of the embedded scenarios, in natural order (figure 2.8 before 2.10, then by
     variant: ``thesis-fig-3.20-square-static`` before ``...-square-static-no-repulsion``)."""
-    names = [p.name[:-5] for p in _folder().iterdir() if p.name.endswith(".yaml")]
+    names = list(embedded_names())
 
     def key(name):
         return [(0, int(chunk), "") if chunk.isdigit() else (1, 0, chunk)
@@ -33,10 +29,11 @@ def scenario_names() -> list[str]:
 
 
 def scenario_text(name: str) -> str:
-    """The YAML text of embedded scenario ``name``."""
+    """The YAML text of embedded scenario ``name``, as stored (a variant's ``extends`` names
+    its parent: :mod:`sim_validate.inheritance`)."""
     if name not in scenario_names():
         raise ScenarioError(f"unknown scenario {name!r} (known: {', '.join(scenario_names())})")
-    return _folder().joinpath(f"{name}.yaml").read_text(encoding="utf-8")
+    return embedded_text(name)
 
 
 def load_example_scenario(name: str, seed: int | None = None) -> Scenario:

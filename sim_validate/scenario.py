@@ -45,6 +45,9 @@ Keys
     distances.  Assumption 40 (initial distances and desired-formation distances above R,
     checked by :func:`synth.collision.check_assumption_40`) must hold unless ``force: true``,
     which runs anyway and flags the run (``scenario.collision.assumption_40``).
+``extends``
+    An embedded scenario or a scenario file whose keys this file starts from; the file's own
+    keys are merged over them (:mod:`sim_validate.inheritance`).
 ``duration``, ``output_dt`` (``0 < output_dt <= duration``), ``dimension`` (m; default: the
     common length of ``leader.r0``, ``leader.v0`` and the rows of ``initial.r``/``v``, else 1;
     when they disagree, the error names the key that differs).
@@ -67,6 +70,7 @@ from synth.exceptions import InputError
 from synth.graph import Network, read_data_file
 
 from .exceptions import ScenarioError
+from .inheritance import resolve_extends
 from .model import Gains, LoopModel
 from .schedule import Schedule
 from .signals import Formation, LeaderInput
@@ -337,14 +341,16 @@ def parse_scenario(data: Any, source: str = "scenario", base: str | os.PathLike 
     """Build a :class:`Scenario` from its dictionary form (see the module docstring).
 
     ``seed`` (optional) overrides ``sampling.seed`` and, when the initial state is random,
-    ``initial.seed``.  The sections are read in the order below, so that a file with several
-    faults is refused for the first of them.
+    ``initial.seed``.  An ``extends`` key is resolved first (:mod:`sim_validate.inheritance`;
+    a relative file is looked up in ``base``).  The sections are read in the order below, so
+    that a file with several faults is refused for the first of them.
     """
     where = f"{source}: "
+    base = Path(base) if base is not None else Path(".")
+    data = resolve_extends(data, base, where)
     if not isinstance(data, dict):
         raise ScenarioError(f"{where}a scenario must be a mapping")
     _refuse_unknown(data, _TOP_KEYS, where, "")
-    base = Path(base) if base is not None else Path(".")
     networks = _graphs(data, base, where)
     N = networks[0].N
     gains = _gains(data, where)

@@ -7,11 +7,11 @@ gains, sampling bounds, initial states, square offsets and the radii ``R``, ``r`
 """
 
 import functools
-from importlib import resources
 from typing import Any
 
 from synth.graph import parse_text
 
+from ..inheritance import embedded_text
 from ..scenario import Scenario, check_radii, parse_scenario
 from ..signals import LeaderInput
 
@@ -30,10 +30,7 @@ SQUARE_DATA = ("THESIS_R", "THESIS_r", "SQUARE_INITIAL", "SQUARE_OFFSETS")
 @functools.lru_cache(maxsize=1)
 def _square_file():
     """The mapping in the scenario file of :data:`SQUARE_SCENARIO` (read once)."""
-    name = f"{SQUARE_SCENARIO}.yaml"
-    text = resources.files("sim_validate").joinpath("data", "scenarios", name).read_text(
-        encoding="utf-8")
-    return parse_text(text, name)
+    return parse_text(embedded_text(SQUARE_SCENARIO), f"{SQUARE_SCENARIO}.yaml")
 
 
 @functools.lru_cache(maxsize=1)

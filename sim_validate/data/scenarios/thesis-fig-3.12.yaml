@@ -1,11 +1,5 @@
 name: thesis-fig-3.12
+extends: thesis-fig-3.10   # every key not given here
 description: "Time-varying circular formation (radius 10 m, 0.1 rad/s), leader constant velocity (1, 1) m/s; Figs 3.12-3.13"
-graph: thesis-fig-3.2
-gains: {theta: 11, lambda: 1, cbar: 1}
-sampling: {tau_m: 0.01, tau_M: 0.13, seed: 1}
-leader: {r0: [0, 0], v0: [1, 1], input: {kind: zero}}
-initial: {seed: 4}
-formation: {kind: circular, radius: 10, rate: 0.1}
-duration: 80
-output_dt: 0.01
+leader: {v0: [1, 1]}
 thesis: {figures: "3.12-3.13", section: "3.2.3.2", note: "phases 2 pi (i - 1)/6 as in the thesis"}

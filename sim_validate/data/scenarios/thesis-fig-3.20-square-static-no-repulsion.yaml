@@ -1,12 +1,5 @@
 name: thesis-fig-3.20-square-static-no-repulsion
+extends: thesis-fig-3.20-square-static   # every key not given here
 description: "Square formation without repulsion (3.7 alone), static leader: agents collide (cf. Fig. 3.16)"
-graph: thesis-fig-3.18
-gains: {theta: 10, lambda: 0.6, cbar: 1}
-sampling: {tau_m: 0.01, tau_M: 0.2, seed: 2}
-leader: {r0: [0, 0], v0: [0, 0], input: {kind: zero}}
-initial: {r: [[-8, -5.5], [-6, 0], [-4.5, 5], [-6, 8]], v: [[0.3, 0.1], [-0.2, 0.1], [0.3, -0.1], [0.2, 0]]}
-formation: {kind: constant, offsets: [[6, 6], [6, -6], [-6, 6], [-6, -6]]}
-collision: {R: 2, r: 0.25, repulsion: false, force: false}
-duration: 60
-output_dt: 0.01
+collision: {repulsion: false}
 thesis: {figures: "3.16 (analogue), 3.20-3.23 without repulsion", section: "3.3.3", note: "the square scenario of Figs 3.20-3.23 under (3.7) alone (no repulsion): agents collide during the transient, as Fig. 3.16 shows for the formation of Fig. 3.4"}

@@ -47,6 +47,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -61,6 +62,17 @@ if TYPE_CHECKING:
     from .graph import Network
 
 __all__ = ["TubeCertificate", "tube_certificate"]
+
+#: Whole-loop certificates of :func:`_loop_certificate` by loop content
+#: (:meth:`~synth.certify.loop.SampledDataSystem.signature`), ``τ_M``, ``τ_m``, ``δ_0 > 0`` and
+#: method.  The scenarios of one loop share one (§3.3.3's square and circle, with and without
+#: repulsion, differ only in the initial state, the offsets and the radii), and a certificate
+#: does not depend on the solves before it (:func:`synth.certify.split._solve_fresh`), so a
+#: cached one is the one a new search would find.  Measured: the input-to-state search of the
+#: §3.3.3 loop takes 14 s (16 LMI solves); notebook 05 asks for it four times.
+_LOOP_CACHE: OrderedDict[tuple[Any, ...], tuple[Any, Any, Any]] = OrderedDict()
+#: Loops kept (the least recently used is dropped beyond it).
+_LOOP_CACHE_SIZE = 8
 
 @dataclass
 class TubeCertificate:
@@ -137,7 +149,18 @@ def _matrix(name, value, rows, cols):
 def _loop_certificate(system, tau_M, tau_m, delta0, method):
     """The whole-loop certificate the tube rests on: ``(certificate, alpha, mu)``, the α = 0 one
     when ``δ_0 = 0``, else the input-to-state one of :func:`synth.certify.search.input_certificates`
-    with the smallest ``μ/(2α)``."""
+    with the smallest ``μ/(2α)`` (each computed once per loop: :data:`_LOOP_CACHE`)."""
+    key = (system.signature(), float(tau_M), float(tau_m), delta0 > 0, method)
+    if key in _LOOP_CACHE:
+        _LOOP_CACHE.move_to_end(key)
+        return _LOOP_CACHE[key]
+    _LOOP_CACHE[key] = _search_loop_certificate(system, tau_M, tau_m, delta0, method)
+    while len(_LOOP_CACHE) > _LOOP_CACHE_SIZE:
+        _LOOP_CACHE.popitem(last=False)
+    return _LOOP_CACHE[key]
+
+
+def _search_loop_certificate(system, tau_M, tau_m, delta0, method):
     if delta0 == 0:
         cert = certify(system, tau_M, tau_m, method, 0.0)
         return (cert, 0.0, 0.0) if cert.certified else (None, None, None)

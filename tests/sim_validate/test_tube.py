@@ -9,10 +9,12 @@ import pytest
 import yaml
 
 from sim_validate.checks.tube import collision_tube
-from sim_validate.model import LoopModel
+from sim_validate.inheritance import resolve_extends
+from sim_validate.model import Gains, LoopModel
 from sim_validate.scenario import load_scenario, parse_scenario
 from sim_validate.simulate import simulate
 from synth.exceptions import InputError
+from synth.graph import Network
 from synth.tube import tube_certificate
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "sim_validate" / "data" / "scenarios"
@@ -23,7 +25,8 @@ def near_slots(deviation, repulsion=True, duration=20.0,
     """A §3.3.3 scenario (graph, gains, sampling, radii; the square of Fig. 3.20 by default),
     started within ``deviation`` (m, per coordinate) of its slots at t = 0, with observers at
     the true states."""
-    data = yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text())
+    data = resolve_extends(yaml.safe_load((SCENARIOS / f"{name}.yaml").read_text()), SCENARIOS,
+                           f"{name}: ")
     N = len(data["initial"]["r"])
     sc0 = parse_scenario(data, base=SCENARIOS)
     slots, slot_v = sc0.formation.offsets(0.0, N, sc0.r_init.shape[1])
@@ -108,3 +111,33 @@ def test_bad_input_is_refused():
         tube_certificate(net, g.theta, g.lam, g.cbar, 0.2, 0.01, e0, xt0, f[:-1], 2.0, 0.25)
     with pytest.raises(InputError, match="initial errors"):
         tube_certificate(net, g.theta, g.lam, g.cbar, 0.2, 0.01, e0[:, :1], xt0, f, 2.0, 0.25)
+
+
+def test_one_loop_certificate_serves_every_scenario_of_the_loop(monkeypatch):
+    """The whole-loop certificate is searched once per loop (synth.tube._LOOP_CACHE): a second
+    scenario of the same loop (other initial errors and offsets) solves nothing, and its tube
+    is the one a fresh search gives, to the bit; another τ_M is a new search."""
+    import synth.tube as tube
+
+    net = Network.from_edges(2, [(1, 2)], leader=[1])
+    searches = []
+    search = tube._search_loop_certificate
+
+    def counted(*args):
+        searches.append(args[1])
+        return search(*args)
+
+    monkeypatch.setattr(tube, "_search_loop_certificate", counted)
+    monkeypatch.setattr(tube, "_LOOP_CACHE", type(tube._LOOP_CACHE)())
+    L = LoopModel([net], Gains(10, 1, 1)).n_links
+    e0, xt0 = 0.1 * np.ones((2, 2, 2)), 0.05 * np.ones((L, 2, 2))
+    f1, f2 = np.array([[5.0, 0.0], [0.0, 5.0]]), np.array([[8.0, 0.0], [-8.0, 0.0]])
+    args = (net, 10, 1, 1, 0.1, 0.01)
+    first = tube_certificate(*args, e0, xt0, f1, 2.0, 0.25, delta0=0.03)
+    second = tube_certificate(*args, 2 * e0, xt0, f2, 2.0, 0.25, delta0=0.03)
+    assert searches == [0.1] and first.certified
+    tube._LOOP_CACHE.clear()
+    fresh = tube_certificate(*args, 2 * e0, xt0, f2, 2.0, 0.25, delta0=0.03)
+    assert searches == [0.1, 0.1] and fresh.as_dict() == second.as_dict()
+    tube_certificate(net, 10, 1, 1, 0.05, 0.01, e0, xt0, f1, 2.0, 0.25, delta0=0.03)
+    assert searches == [0.1, 0.1, 0.05]

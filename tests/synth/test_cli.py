@@ -84,11 +84,25 @@ def test_switching_set_json(capsys):
     assert d["tau_M"] == 0.2
 
 
-def test_switching_set_human(capsys):
-    """Two graphs of the set: the certified threshold (synth.switched) beside Theorem 29's."""
+def test_switching_set_human(capsys, monkeypatch):
+    """Two graphs of the set: the certified threshold (synth.switched) beside Theorem 29's.
+
+    The certificate is asked for at α = 0.25 1/s only (9 LMI solves, not the 30 of the α
+    search, which tests/synth/test_switched.py runs on a small pair): this test is about what
+    ``synth gains`` reports, and the threshold printed is a verified one either way."""
+    import synth.switched
+
+    full = synth.switched.certify_switching
+    asked = []
+
+    def at_one_rate(networks, *args, **kwargs):
+        asked.append(kwargs.get("alpha"))
+        return full(networks, *args, alpha=0.25, **kwargs)
+
+    monkeypatch.setattr(synth.switched, "certify_switching", at_one_rate)
     code, out, _ = run(capsys, "gains", "thesis-fig-2.16-g1", "thesis-fig-2.16-g2",
                        "--omega-method", "lmi")
-    assert code == 0
+    assert code == 0 and asked == [None]
     assert "Theorem 29 (switching set of 2 graphs)" in out and "(2.34)" in out
     head = out.splitlines()[0]
     certified = float(re.search(r"tau_a\* = ([0-9.e+-]+) s", head).group(1))

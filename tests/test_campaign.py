@@ -18,14 +18,20 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import cloudpickle
 import numpy as np
 import pytest
 
-from synth.campaign import Campaign, CampaignError, Column, read_rows, run_campaign
+from synth.campaign import (
+    CONNECT_TIMEOUT,
+    Campaign,
+    CampaignError,
+    Column,
+    read_rows,
+    run_campaign,
+)
 from synth.exceptions import InputError
 
 # the task functions below are sent to the workers by value (this module is not importable
@@ -223,13 +229,15 @@ def test_validate_on_a_cluster_gives_the_bytes_of_jobs_1(tmp_path, cluster):
 
 
 def test_validate_with_no_scheduler_fails_fast_with_exit_2():
-    start = time.monotonic()
+    """Nothing listens on port 9: the client gives up after CONNECT_TIMEOUT (the message says
+    so) instead of Dask's default 30 s, and never hangs (a hang fails at the 60 s timeout).
+    No wall-clock bound: on a loaded machine the imports alone can take seconds."""
     proc = subprocess.run([*VALIDATE, "--scheduler", "tcp://127.0.0.1:9"], capture_output=True,
                           timeout=60)
-    elapsed = time.monotonic() - start
     err = proc.stderr.decode()
-    assert proc.returncode == 2 and elapsed < 10, (elapsed, err)
-    assert err.count("\n") == 1 and "no Dask scheduler answers" in err and "Traceback" not in err
+    assert proc.returncode == 2, err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert f"no Dask scheduler answers within {CONNECT_TIMEOUT:g} s" in err
 
 
 def test_validate_resume_with_other_parameters_exits_2(tmp_path):

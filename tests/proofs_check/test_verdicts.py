@@ -158,9 +158,14 @@ def test_a_verdict_edited_by_hand_is_stale(all_checks, tmp_path, monkeypatch, ca
 
 
 def test_proofs_check_and_synth_print_the_same_verdicts(capsys, tmp_path):
-    status = main(["--quiet", "--examples", "20", "--evidence", str(tmp_path)])
+    """One full run (13 s) both prints the verdicts and writes them (``--write-verdicts
+    FILE``): the file holds the table synth reads, the lines are synth's own."""
+    path = tmp_path / "v.json"
+    status = main(["--quiet", "--examples", "20", "--evidence", str(tmp_path),
+                   "--write-verdicts", str(path)])
     out = capsys.readouterr().out
     assert status == 0
+    assert json.loads(path.read_text())["verdicts"] == load_table()
     printed = out.split("Theorems (verdicts computed from the checks above):\n", 1)[1]
     for theorem in PROOFS:
         for formulas in ("thesis", "corrected"):
@@ -172,11 +177,8 @@ def test_proofs_check_and_synth_print_the_same_verdicts(capsys, tmp_path):
     assert "  " + verdict_line(guarantee("Theorem 24", "corrected")) in capsys.readouterr().out
 
 
-def test_write_verdicts_round_trip(all_checks, tmp_path, capsys):
-    path = tmp_path / "v.json"
-    assert main(["--quiet", "--examples", "20", "--evidence", str(tmp_path),
-                 "--write-verdicts", str(path)]) == 0
-    assert json.loads(path.read_text())["verdicts"] == load_table()
-    assert main(["--only", "A.45", "--write-verdicts", str(path)]) == 2
+def test_write_verdicts_needs_every_check(tmp_path, capsys):
+    assert main(["--only", "A.45", "--write-verdicts", str(tmp_path / "v.json")]) == 2
     assert "--write-verdicts needs every check" in capsys.readouterr().err
+    assert not (tmp_path / "v.json").exists()
     assert VERIFIED == "verified"

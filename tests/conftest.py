@@ -7,6 +7,25 @@ from synth.theorem24 import theorem24
 
 
 @pytest.fixture(scope="session")
+def default_json():
+    """``synth gains --json`` as a user runs it: one process of the installed console script
+    (the README's first command), once per test session; stderr must stay empty (not a
+    terminal: no progress line)."""
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    synth = Path(sys.executable).parent / "synth"
+    cmd = [str(synth)] if synth.exists() else [sys.executable, "-m", "synth.cli"]
+    proc = subprocess.run(cmd + ["gains", "--json"], capture_output=True, text=True,
+                          check=False, timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""
+    return json.loads(proc.stdout)
+
+
+@pytest.fixture(scope="session")
 def fig23():
     """The default example network (Figure 2.3)."""
     return load_example("thesis-fig-2.3")

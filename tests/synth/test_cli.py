@@ -2,9 +2,6 @@
 
 import json
 import re
-import shutil
-import subprocess
-import sys
 
 import pytest
 from cli_runner import run_cli
@@ -21,17 +18,6 @@ CONSTANT_KEYS = {"k1", "k2", "k3", "k4", "k5", "k6", "k2_bar", "k3_bar", "k4_bar
 
 def run(capsys, *argv):
     return run_cli(main, capsys, *argv)
-
-
-@pytest.fixture(scope="module")
-def default_json():
-    """``synth gains --json`` on the default example (run once, in a subprocess, through the
-    installed console script when it is on PATH)."""
-    exe = shutil.which("synth")
-    cmd = [exe] if exe else [sys.executable, "-m", "synth.cli"]
-    proc = subprocess.run(cmd + ["gains", "--json"], capture_output=True, text=True, check=False)
-    assert proc.returncode == 0, proc.stderr
-    return json.loads(proc.stdout)
 
 
 def test_json_keys(default_json, fig23_result):

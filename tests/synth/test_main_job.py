@@ -4,11 +4,7 @@ Regression tests for issue 10, item 2: the report used to recommend Theorem 24's
 (decay rate 2.5e-11 1/s, failing every simulation) without mentioning the certificate engine.
 """
 
-import json
 import math
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -22,18 +18,6 @@ from synth.certify.tune import tune
 from synth.cli import main
 from synth.design import SECONDS_PER_YEAR, ValidationRequest, card_status
 from synth.examples import load_example
-
-SYNTH = str(Path(sys.executable).parent / "synth")
-
-
-@pytest.fixture(scope="module")
-def default_json():
-    """``synth gains --json`` as a user runs it (one process, as the README's first command)."""
-    proc = subprocess.run([SYNTH, "gains", "--json"], capture_output=True, text=True,
-                          check=False, timeout=600)
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stderr == ""  # not a terminal: no progress line
-    return json.loads(proc.stdout)
 
 
 def _periodic_rate(network, gains, h):

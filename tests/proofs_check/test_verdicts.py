@@ -148,11 +148,14 @@ def test_a_verdict_edited_by_hand_is_stale(all_checks, tmp_path, monkeypatch, ca
     path = tmp_path / "verdicts.json"
     path.write_text(json.dumps(doc))
     assert stale_verdicts(computed, path) == [("Theorem 42", "corrected")]
-    # and the command line refuses it: exit 1, with the pair named
+    # and the command line refuses it: exit 1, with the pair named (the command is given the
+    # session's full run of the checks instead of running them again: 15 s)
+    import proofs_check.registry as registry
     import synth.guarantees as guarantees
 
     monkeypatch.setattr(guarantees, "TABLE_PATH", path)
-    assert main(["--quiet", "--examples", "20", "--evidence", str(tmp_path)]) == 1
+    monkeypatch.setattr(registry, "run_checks", lambda only, ctx, progress=None: checks)
+    assert main(["--quiet", "--evidence", str(tmp_path)]) == 1
     assert "STALE: the verdict table synth reads differs for Theorem 42 / corrected" in \
         capsys.readouterr().out
 

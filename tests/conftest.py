@@ -1,9 +1,31 @@
-"""Shared fixtures."""
+"""Shared fixtures, and one BLAS thread for the whole suite.
+
+Every test runs with one BLAS/OpenMP thread, in this process (threadpoolctl) and in every
+command it starts (the environment variables, inherited), as campaign tasks already do
+(:func:`synth.campaign.one_blas_thread`):
+
+* a matrix product split over threads can round differently, so the suite's numbers would
+  depend on the CI machine's core count (measured: ``attack`` on the default example finds
+  growth rate -0.6147412 with 2 OpenBLAS threads, -0.6147407 with one, after 1057 and 1014
+  evaluations); with one thread they depend on the CPU and the libraries only;
+* the suite's problems are small: on 2 cores the whole suite used 1562 s of CPU in 1370 s
+  with the default threads, 1091 s in 1143 s with one (the attack tests twice as fast).
+
+Clarabel keeps its own threads (faer): with one, the dense spectral LMIs took twice as long.
+"""
+
+import os
 
 import pytest
+from threadpoolctl import threadpool_limits
 
-from synth.examples import load_example
-from synth.theorem24 import theorem24
+for _variable in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_variable] = "1"
+#: Kept for the session (a threadpoolctl limit lasts while its object lives).
+_ONE_BLAS_THREAD = threadpool_limits(limits=1)
+
+from synth.examples import load_example  # noqa: E402 (after the thread settings)
+from synth.theorem24 import theorem24  # noqa: E402
 
 
 @pytest.fixture(scope="session")

@@ -47,13 +47,13 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections import OrderedDict
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .cache import LRUCache
 from .certify import CertificateStatus, certify, input_certificates
 from .certify.loop import consensus_loop
 from .exceptions import InputError
@@ -70,9 +70,8 @@ __all__ = ["TubeCertificate", "tube_certificate"]
 #: does not depend on the solves before it (:func:`synth.certify.split._solve_fresh`), so a
 #: cached one is the one a new search would find.  Measured: the input-to-state search of the
 #: §3.3.3 loop takes 14 s (16 LMI solves); notebook 05 asks for it four times.
-_LOOP_CACHE: OrderedDict[tuple[Any, ...], tuple[Any, Any, Any]] = OrderedDict()
-#: Loops kept (the least recently used is dropped beyond it).
-_LOOP_CACHE_SIZE = 8
+#: Eight loops are kept (the least recently used is dropped beyond them).
+_LOOP_CACHE: LRUCache[tuple[Any, Any, Any]] = LRUCache(8)
 
 @dataclass
 class TubeCertificate:
@@ -151,13 +150,8 @@ def _loop_certificate(system, tau_M, tau_m, delta0, method):
     when ``δ_0 = 0``, else the input-to-state one of :func:`synth.certify.search.input_certificates`
     with the smallest ``μ/(2α)`` (each computed once per loop: :data:`_LOOP_CACHE`)."""
     key = (system.signature(), float(tau_M), float(tau_m), delta0 > 0, method)
-    if key in _LOOP_CACHE:
-        _LOOP_CACHE.move_to_end(key)
-        return _LOOP_CACHE[key]
-    _LOOP_CACHE[key] = _search_loop_certificate(system, tau_M, tau_m, delta0, method)
-    while len(_LOOP_CACHE) > _LOOP_CACHE_SIZE:
-        _LOOP_CACHE.popitem(last=False)
-    return _LOOP_CACHE[key]
+    return _LOOP_CACHE.get(key, lambda: _search_loop_certificate(system, tau_M, tau_m, delta0,
+                                                                 method))
 
 
 def _search_loop_certificate(system, tau_M, tau_m, delta0, method):

@@ -54,13 +54,13 @@ from __future__ import annotations
 
 import math
 import time
-from collections import OrderedDict
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import scipy.linalg
 from numpy.typing import ArrayLike
 
+from ..cache import LRUCache
 from ..exceptions import InputError
 from .checks import (
     _malformed,
@@ -118,13 +118,12 @@ def _balanced(system):
 
 
 #: :func:`lifted_data` by content (:meth:`synth.certify.loop.SampledDataSystem.signature`, τ_M,
-#: τ_m, cells; read-only arrays), the least recently used dropped beyond
-#: :data:`_DATA_CACHE_SIZE`: a re-verification (:func:`synth.certify.network.verify_network`) or a
-#: second certificate of the same block at the same τ_M needs no new exponentials (measured:
-#: 0.25 s of the 0.35 s of one certificate of the standard benchmark are this data).
-_DATA_CACHE: OrderedDict[tuple[Any, ...], Any] = OrderedDict()
-#: Entries of :data:`_DATA_CACHE` (about 40 kB each for a 4-state block and 256 cells).
-_DATA_CACHE_SIZE = 32
+#: τ_m, cells; read-only arrays), the least recently used dropped (:class:`synth.cache.LRUCache`):
+#: a re-verification (:func:`synth.certify.network.verify_network`) or a second certificate of
+#: the same block at the same τ_M needs no new exponentials (measured: 0.25 s of the 0.35 s of
+#: one certificate of the standard benchmark are this data).
+#: 32 entries are kept (about 40 kB each for a 4-state block and 256 cells).
+_DATA_CACHE: LRUCache[Any] = LRUCache(32)
 
 
 def lifted_data(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0,
@@ -141,15 +140,12 @@ def lifted_data(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0,
         raise InputError(f"the lifted certificate needs one sampling clock, the system has "
                          f"{len(system.clocks)}")
     key = (system.signature(), float(tau_M), float(tau_m), int(cells))
-    if key in _DATA_CACHE:
-        _DATA_CACHE.move_to_end(key)
-        return _DATA_CACHE[key]
-    rows = _lifted_data(system, tau_M, tau_m, cells)
+    return _DATA_CACHE.get(key, lambda: _read_only(_lifted_data(system, tau_M, tau_m, cells)))
+
+
+def _read_only(rows):
     for a in rows:
         a.flags.writeable = False
-    _DATA_CACHE[key] = rows
-    while len(_DATA_CACHE) > _DATA_CACHE_SIZE:
-        _DATA_CACHE.popitem(last=False)
     return rows
 
 

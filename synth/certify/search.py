@@ -12,13 +12,13 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ..cache import LRUCache
 from ..exceptions import InputError
 from .clock import _clock_problem, _set_clock
 from .lkf import _lkf_problem, _set_lkf
@@ -91,27 +91,20 @@ def _solve(built):
 
 # ------------------------------------------------------------------------------ public API
 #: Built problems by the content of the system (:meth:`SampledDataSystem.signature`) and the
-#: options; the least recently used is dropped beyond :data:`_CACHE_SIZE`.  Each problem is
+#: options, the least recently used dropped (:class:`synth.cache.LRUCache`).  Each problem is
 #: compiled once (DPP) and re-solved with new τ_M and α.  Measured (a loaded 2-core machine):
 #: the clock bisection of the standard benchmark (32 segments) 3.6 s with the cache, 28 s
 #: without; the default example's largest τ_M at (13, 1.2, 1) 1.4 s against 3.8 s; the
 #: wirtinger bisection of the benchmark 1.4 s either way (its compile is cheap).  Hashing the
 #: matrices costs microseconds per call.
-_CACHE: OrderedDict[tuple[Any, ...], dict[str, Any]] = OrderedDict()
-#: Problems kept (a network's distinct blocks, times the methods and options in use).
-_CACHE_SIZE = 16
+#: Sixteen problems are kept (a network's distinct blocks, times the methods and options in use).
+_CACHE: LRUCache[dict[str, Any]] = LRUCache(16)
 
 
 def _built(system, method, with_input, segments):
     key = (system.signature(), method, bool(with_input), int(segments) if method == "clock"
            else None)
-    if key in _CACHE:
-        _CACHE.move_to_end(key)
-    else:
-        _CACHE[key] = _problem(system, method, with_input, segments)
-        while len(_CACHE) > _CACHE_SIZE:
-            _CACHE.popitem(last=False)
-    return _CACHE[key]
+    return _CACHE.get(key, lambda: _problem(system, method, with_input, segments))
 
 
 def certify(system: SampledDataSystem, tau_M: float, tau_m: float = 0.0, method: str = "wirtinger",

@@ -128,7 +128,7 @@ def test_one_loop_certificate_serves_every_scenario_of_the_loop(monkeypatch):
         return search(*args)
 
     monkeypatch.setattr(tube, "_search_loop_certificate", counted)
-    monkeypatch.setattr(tube, "_LOOP_CACHE", type(tube._LOOP_CACHE)())
+    monkeypatch.setattr(tube, "_LOOP_CACHE", type(tube._LOOP_CACHE)(tube._LOOP_CACHE.size))
     L = LoopModel([net], Gains(10, 1, 1)).n_links
     e0, xt0 = 0.1 * np.ones((2, 2, 2)), 0.05 * np.ones((L, 2, 2))
     f1, f2 = np.array([[5.0, 0.0], [0.0, 5.0]]), np.array([[8.0, 0.0], [-8.0, 0.0]])

@@ -13,6 +13,8 @@ from collections import OrderedDict
 from collections.abc import Callable, Hashable
 from typing import Generic, TypeVar
 
+from .exceptions import InputError
+
 __all__ = ["LRUCache"]
 
 V = TypeVar("V")
@@ -32,7 +34,7 @@ class LRUCache(Generic[V]):
 
     def __init__(self, size: int) -> None:
         if size < 1:
-            raise ValueError(f"an LRUCache holds at least one value, got size {size!r}")
+            raise InputError(f"an LRUCache holds at least one value, got size {size!r}")
         self.size = size
         self._values: OrderedDict[Hashable, V] = OrderedDict()
 

@@ -325,7 +325,8 @@ def _block_max_tau(block, theta, lam, cbar, tau_M, tau_m, certified, progress=No
     from .spectral import block_max_tau
 
     if block.method == "spectral":
-        return block_max_tau(block.data, theta, lam, cbar, progress=progress)[0]
+        return block_max_tau(block.data, theta, lam, cbar, progress=progress,
+                             start=tau_M if certified else None)[0]
     return max_tau_M(block.system, tau_m, block.method, rel_tol=5e-3,
                      start=tau_M if certified else None, progress=progress)[0]
 

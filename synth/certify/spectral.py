@@ -570,15 +570,36 @@ def _certify_below(block, theta, lam, cbar, value, other, kind, progress):
 
 
 def block_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha: float = 0.0,
-                  rel_tol: float = 5e-3, progress: Progress | None = None, form: str = "auto"
+                  rel_tol: float = 5e-3, progress: Progress | None = None, form: str = "auto",
+                  start: float | None = None
                   ) -> tuple[float | None, BlockCertificate | None]:
     """The largest certified ``τ_M`` of a block (bisection on the cheap tie, then certified).
+
+    ``start``: a ``τ_M`` at which the block is known to be certified; the search brackets
+    from it and never answers less (the tie's grid estimate is not monotone in ``τ_M`` near
+    the link LMI's numerical floor, and a bracket grown from ``10⁻³/θ`` could stop early).
 
     Returns ``(tau, BlockCertificate)`` or ``(None, None)``.
     """
     if _form(block, form) == "dense":
-        return dense_max_tau(block, theta, lam, cbar, alpha, progress=progress)
-    lo, hi = 0.0, 1e-3 / max(theta, 1e-12)
+        found = dense_max_tau(block, theta, lam, cbar, alpha, progress=progress)
+        return _not_below(found, start, block, theta, lam, cbar, alpha, "dense")
+    found = _modal_max_tau(block, theta, lam, cbar, alpha, rel_tol, progress, start)
+    return _not_below(found, start, block, theta, lam, cbar, alpha, "modal")
+
+
+def _not_below(found, start, block, theta, lam, cbar, alpha, form):
+    """``found = (tau, cert)``, or the certificate at ``start`` when that is larger."""
+    tau = found[0]
+    if start is None or (tau is not None and tau >= start):
+        return found
+    cert = certify_block(block, theta, lam, cbar, start, alpha, form=form)
+    return (start, cert) if cert.certified else found
+
+
+def _modal_max_tau(block, theta, lam, cbar, alpha, rel_tol, progress, start):
+    """The modal form's search of :func:`block_max_tau`."""
+    lo, hi = (0.0, 1e-3 / max(theta, 1e-12)) if start is None else (start, 2 * start)
     while _estimate_ok(block, theta, lam, cbar, hi, alpha)[0]:
         lo, hi = hi, hi * 2
         if hi > 1e3:

@@ -30,6 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..cache import LRUCache
 from ..exceptions import InputError
 from .checks import VERIFY_TOLERANCE, Check, negative_definite, positive_definite, verdict
 from .outcome import CertificateStatus
@@ -39,7 +40,8 @@ if TYPE_CHECKING:
 
 __all__ = ["LinkCertificate", "BlockData", "BlockCertificate", "link_matrices", "certify_link",
            "verify_link", "mode_matrices", "block_data", "periodic_limit",
-           "first_unstable_period", "continuous_abscissa", "synchronous_screen",
+           "first_unstable_period", "continuous_abscissa", "synchronous_screen", "ModeScreen",
+           "mode_screen", "distinct_eigenvalues",
            "VERIFY_TOLERANCE", "MODE_MARGIN", "SPECTRAL_LIMIT", "link_checks", "link_scale"]
 
 
@@ -404,31 +406,126 @@ def _bisect(ok, lo, hi, rel_tol, name, unit, progress):
 
 
 # ------------------------------------------------------- the synchronous periodic limit, reduced
+def _link_flow(theta):
+    """The 3-state link observer ``(ε, z)`` of the synchronous reduction (its last state is
+    reset at the sampling instants)."""
+    Lt = np.array([[2.0 * theta], [theta**2]])
+    link = np.zeros((3, 3))
+    link[:2, :2] = _A - Lt @ _C
+    link[:2, 2] = -Lt[:, 0]
+    link[2, :2] = -_B[:, 0]
+    return link.astype(complex)
+
+
+def _mode_flow_stack(mus, theta, lam, cbar):
+    """The 5-state modes ``(e, η, ẑ)`` of the synchronous reduction, one per entry of ``mus``,
+    stacked ``(len(mus), 5, 5)`` (the formula of :func:`periodic_limit`; the last state is the
+    one reset at the sampling instants)."""
+    mus = np.asarray(mus, dtype=complex).reshape(-1)
+    Lt = np.array([[2.0 * theta], [theta**2]])
+    Ao = _A - Lt @ _C
+    K = np.array([[lam**2, 2.0 * lam]])
+    M = np.zeros((len(mus), 5, 5), dtype=complex)
+    m = mus[:, None, None]
+    # u = Cu (e, η) with Cu = -c̄ [μ K, K]; ė = A e + B u, η̇ = A_o η - L_θ ẑ - μ B u
+    BCu = -cbar * np.concatenate([m * (_B @ K)[None], np.broadcast_to(_B @ K, (len(mus), 2, 2))],
+                                 axis=2)
+    M[:, 0:2, 0:4] += BCu
+    M[:, 0:2, 0:2] += _A
+    M[:, 2:4, 2:4] += Ao
+    M[:, 2:4, 0:4] += -m * BCu
+    M[:, 2:4, 4] = -Lt[:, 0]
+    M[:, 4, 2:4] = -_B[:, 0]
+    return M
+
+
+#: Distinct eigenvalues of a block's H (rounded to 12 digits), by the bytes of H: the tuner
+#: screens hundreds of gain triples on one graph, and the eigendecomposition is the only part
+#: of a screen that grows with the block (O(N³)).
+_EIGEN_CACHE = LRUCache(8)
+
+
+def distinct_eigenvalues(H: NDArray[np.float64]) -> NDArray[np.complex128]:
+    """The distinct eigenvalues of ``H`` (rounded to 12 digits, sorted), cached by content."""
+    H = np.ascontiguousarray(H, dtype=float)
+    key = (H.shape, H.tobytes())
+    return _EIGEN_CACHE.get(key, lambda: np.unique(np.round(np.linalg.eigvals(H), 12)))
+
+
 def _synchronous_flows(block, theta, lam, cbar):
     """The flow matrices of the synchronous reduction of :func:`periodic_limit`: the 3-state
     link observer ``(ε, z)`` and one 5-state mode ``(e, η, ẑ)`` per distinct eigenvalue of the
     block's H; the last state of each is the one reset at the sampling instants."""
-    Lt = np.array([[2.0 * theta], [theta**2]])
-    Ao = _A - Lt @ _C
-    K = np.array([[lam**2, 2.0 * lam]])
-    mu = np.linalg.eigvals(block.H)
-    flows = []
-    link = np.zeros((3, 3))
-    link[:2, :2] = Ao
-    link[:2, 2] = -Lt[:, 0]
-    link[2, :2] = -_B[:, 0]
-    flows.append(link.astype(complex))
-    for m in np.unique(np.round(mu, 12)):
-        M = np.zeros((5, 5), dtype=complex)
-        Cu = -cbar * np.hstack([m * K, K])
-        M[0:2, 0:4] += _B @ Cu
-        M[0:2, 0:2] += _A
-        M[2:4, 2:4] += Ao
-        M[2:4, 0:4] += -m * _B @ Cu
-        M[2:4, 4] = -Lt[:, 0]
-        M[4, 2:4] = -_B[:, 0]
-        flows.append(M)
-    return flows
+    stack = _mode_flow_stack(distinct_eigenvalues(block.H), theta, lam, cbar)
+    return [_link_flow(theta)] + list(stack)
+
+
+@dataclass(frozen=True)
+class ModeScreen:
+    """The exact synchronous screen of a block (:func:`mode_screen`).
+
+    Attributes
+    ----------
+    abscissa : float
+        Largest real part of an eigenvalue of the loop under continuous measurement (1/s):
+        negative exactly when continuous-time consensus holds.
+    abscissa_mode : complex or None
+        The eigenvalue μ of H whose mode attains it (None: the link observer).
+    limit : float
+        The first of the screened periods at which synchronous periodic sampling is unstable
+        (``inf`` if none).
+    limit_mode : complex or None
+        The eigenvalue μ of H whose mode is unstable there (None: the link observer, or no
+        unstable period).
+    """
+
+    abscissa: float
+    abscissa_mode: complex | None
+    limit: float
+    limit_mode: complex | None
+
+
+def mode_screen(block: BlockData, theta: float, lam: float, cbar: float,
+                periods: Iterable[float]) -> ModeScreen:
+    """:func:`synchronous_screen` with the blocking mode named, vectorised over the modes.
+
+    The same reduction (one 5-state mode per distinct eigenvalue μ of H and the link
+    observer), the same exact tests: the continuous-time abscissa from each mode with its reset
+    state removed, and per period ``h`` (in the order given) the spectral radius of
+    ``e^{M h}`` without the reset state.  The eigenvalues of H are computed once per block
+    (:func:`distinct_eigenvalues`) and the matrix exponentials of all modes at once.
+    """
+    from scipy.linalg import expm
+
+    mus = distinct_eigenvalues(block.H)
+    stack = _mode_flow_stack(mus, theta, lam, cbar)
+    link = _link_flow(theta)
+    reals = np.linalg.eigvals(stack[:, :4, :4]).real.max(axis=1)
+    k = int(np.argmax(reals))
+    link_abscissa = float(np.linalg.eigvals(link[:2, :2]).real.max())
+    if link_abscissa > reals[k]:
+        abscissa, a_mode = link_abscissa, None
+    else:
+        abscissa, a_mode = float(reals[k]), complex(mus[k])
+    for h in periods:
+        if _radii(expm(link[None] * h)[:, :2, :2])[0] >= 1:
+            return ModeScreen(abscissa, a_mode, float(h), None)
+        with np.errstate(over="ignore", invalid="ignore"):  # a fast unstable mode overflows
+            radii = _radii(expm(stack * h)[:, :4, :4])
+        j = int(np.argmax(radii))
+        if radii[j] >= 1:
+            return ModeScreen(abscissa, a_mode, float(h), complex(mus[j]))
+    return ModeScreen(abscissa, a_mode, math.inf, None)
+
+
+def _radii(maps):
+    """Spectral radius of each matrix of a stack; ``inf`` for one that overflowed (its mode
+    grows beyond double precision over the period: unstable)."""
+    finite = np.all(np.isfinite(maps), axis=(1, 2))
+    out = np.full(len(maps), np.inf)
+    if finite.any():
+        out[finite] = np.abs(np.linalg.eigvals(maps[finite])).max(axis=1)
+    return out
 
 
 def continuous_abscissa(block: BlockData, theta: float, lam: float, cbar: float) -> float:

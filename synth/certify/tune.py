@@ -1,16 +1,29 @@
 """Gain tuning for the consensus loop of a network (``synth tune``).
 
-:func:`tune` searches (θ, λ, c̄) for the largest certified decay rate: a pattern search in
-``(log θ, log(λ/θ), log c̄)`` from ``θ = 1.3/τ_M``, ``λ = 0.1 θ``, ``c̄ = 1`` with steps that halve
-when no neighbour improves, within a budget of candidates and an optional time limit.  Every
-candidate is first screened in milliseconds (:func:`screen`: the continuous-time loop must be
-Hurwitz and synchronous periodic sampling stable at the periods up to ``τ_M``, both exact
-necessary conditions); while no candidate is certified, the search climbs towards gains that
-pass the screen (:func:`_surrogate`).  A candidate that passes is first asked only whether it
-beats the best rate so far (one LMI per block at
-``α = (1 + IMPROVEMENT) · best``; the first block that fails ends the question); only a
-candidate that beats it is scored by a bisection (to 10 %) started from the best rate.  The
-winner is certified again, from scratch, by :func:`synth.certify.network.certify_network`.
+:func:`tune` searches (θ, λ, c̄) for the largest certified decay rate, in two phases.
+
+*Feasibility.*  The classic start ``θ = 1.3/τ_M``, ``λ = 0.1 θ``, ``c̄ = 1`` is tried first (on
+the default example it certifies, and the search goes on from it as before).  When it is not
+certified, a coarse log grid over ``θ τ_M`` (:data:`GRID_THETA_TAU`), ``λ/θ``
+(:data:`GRID_LAMBDA_RATIO`, down to 10⁻³) and ``c̄`` (:data:`GRID_CBAR`, above and below 1) is
+ranked by the exact screen (:func:`screen_modes`: the continuous-time loop must be Hurwitz and
+synchronous periodic sampling stable up to ``τ_M``; among those, the larger the first unstable
+period on :data:`ROBUSTNESS_PERIODS` ``· τ_M``, then the faster the continuous-time loop, the
+more robust), and the most robust candidates are certified first (one LMI per distinct block,
+at rate 0).  A screen result is never reported as certified: only an LMI certificate,
+re-verified, is.  When no candidate of the grid can work, the error says why from exact facts
+(:func:`infeasibility_reason`): the continuous-time loop is unstable for every triple of the
+grid, or synchronous periodic sampling at ``τ_M`` is, naming the mode (the eigenvalue μ of H,
+or the link observer) that blocks it.
+
+*Improvement.*  A pattern search in ``(log θ, log(λ/θ), log c̄)`` from the certified point, with
+steps that halve when no neighbour improves, within a budget of candidates and an optional time
+limit.  Every candidate is first screened in milliseconds (:func:`screen`, exact necessary
+conditions).  A candidate that passes is first asked only whether it beats the best rate so far
+(one LMI per block at ``α = (1 + IMPROVEMENT) · best``; the first block that fails ends the
+question); only a candidate that beats it is scored by a bisection (to 10 %) started from the
+best rate.  The winner is certified again, from scratch, by
+:func:`synth.certify.network.certify_network`.
 
 """
 
@@ -35,12 +48,16 @@ from .network import (
     certify_network,
     check_size,
 )
+from .split import ModeScreen
 
 if TYPE_CHECKING:
     from ..graph import Network
     from ..progress import Progress
 
-__all__ = ["TuneResult", "tune", "screen", "IMPROVEMENT", "SCREEN_PERIODS", "SCREEN_FACTOR"]
+__all__ = ["TuneResult", "tune", "screen", "screen_modes", "feasibility_grid",
+           "infeasibility_reason", "IMPROVEMENT", "SCREEN_PERIODS", "SCREEN_FACTOR",
+           "GRID_THETA_TAU", "GRID_LAMBDA_RATIO", "GRID_CBAR", "ROBUSTNESS_PERIODS",
+           "FEASIBILITY_SHARE"]
 
 #: A tuning candidate replaces the best one only when it certifies a rate this much larger
 #: (relative): below the 10 % resolution of the scoring bisection a "gain" is noise.
@@ -118,12 +135,35 @@ def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
 
 
 
+def _certifies(network, theta, lam, cbar, tau_M, tau_m, method):
+    """Whether every distinct block of the loop is certified at rate 0 (the first block that
+    fails ends the question)."""
+    blocks = _blocks(network, theta, lam, cbar, method)[0]
+    unique, _ = _distinct(blocks)
+    return all(_certify_block(blk, theta, lam, cbar, tau_M, tau_m, 0.0)[0] for blk in unique)
+
+
 #: Periods of the tune screen, as multiples of τ_M: those up to 1 decide (exactly) that a
 #: candidate cannot be certified; the larger ones only grade how far from it the candidate is.
 SCREEN_PERIODS = (0.25, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0)
 #: Candidates the screen alone may reject, per unit of :func:`tune`'s budget (a screen costs
 #: milliseconds against seconds for a candidate that needs an LMI).
 SCREEN_FACTOR = 10
+
+#: The feasibility grid of :func:`tune` (log-spaced): ``θ τ_M``, ``λ/θ`` and ``c̄``.  ``θ τ_M``
+#: spans the observer speeds a sampled link can follow (the link observer alone is unstable
+#: under periodic sampling beyond ``θ h ≈ 8``); ``λ/θ`` reaches 10⁻³ (slow controllers on
+#: large or weakly pinned graphs); ``c̄`` reaches 10 (a directed ring needs ``c̄ >= 2``).
+GRID_THETA_TAU = (0.05, 0.1, 0.2, 0.4, 0.8, 1.6)
+GRID_LAMBDA_RATIO = (1e-3, 3e-3, 1e-2, 3e-2, 0.1, 0.3)
+GRID_CBAR = (0.1, 0.3, 1.0, 3.0, 10.0)
+#: Periods of the robustness screen, as multiples of τ_M: the first unstable one grades a
+#: candidate of the feasibility grid (the certificates reach about half of the synchronous
+#: periodic limit on cyclic blocks, so a candidate stable up to 2 τ_M or more is worth an LMI).
+ROBUSTNESS_PERIODS = (0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0, 2.5, 3.0, 4.0, 6.0, 8.0)
+#: Feasibility candidates certified (one LMI per distinct block each) before the search gives up
+#: on the grid, as a fraction of :func:`tune`'s budget (at least one).
+FEASIBILITY_SHARE = 0.5
 
 
 def screen(network: Network, theta: float, lam: float, cbar: float, tau_M: float,
@@ -151,6 +191,93 @@ def screen(network: Network, theta: float, lam: float, cbar: float, tau_M: float
 
 def _screened_out(abscissa, limit, tau_M, tau_m):
     return abscissa >= 0 or tau_m < limit <= tau_M
+
+
+def screen_modes(network: Network, theta: float, lam: float, cbar: float, tau_M: float,
+                 periods: Sequence[float]) -> ModeScreen:
+    """The exact screen of :func:`screen` over every strongly connected block, with the
+    blocking mode named (:func:`synth.certify.split.mode_screen`): the largest abscissa and
+    the first unstable period of ``periods`` over the blocks (whose synchronous loops form a
+    cascade), each with the eigenvalue μ of H that attains it."""
+    from .split import block_data, mode_screen
+
+    worst = ModeScreen(-math.inf, None, math.inf, None)
+    for nodes in scc_order(network):
+        r = mode_screen(block_data(network, nodes), theta, lam, cbar, periods)
+        a, a_mode = ((r.abscissa, r.abscissa_mode) if r.abscissa > worst.abscissa
+                     else (worst.abscissa, worst.abscissa_mode))
+        h, h_mode = ((r.limit, r.limit_mode) if r.limit < worst.limit
+                     else (worst.limit, worst.limit_mode))
+        worst = ModeScreen(a, a_mode, h, h_mode)
+    return worst
+
+
+def _mode_name(mu):
+    """A mode in words: the eigenvalue μ of H, or the link observer (``None``)."""
+    if mu is None:
+        return "the link observer (theta h too large for a sampled observer)"
+    text = f"{mu.real:.4g}" if abs(mu.imag) < 1e-12 else f"{mu.real:.4g}{mu.imag:+.4g}j"
+    return f"the consensus mode mu = {text} (an eigenvalue of H)"
+
+
+def _most_common(modes):
+    """The mode named most often (ties: the first), rounded to 6 digits to compare."""
+    counts: dict[Any, list[Any]] = {}
+    for mu in modes:
+        key = None if mu is None else (round(mu.real, 6), round(mu.imag, 6))
+        counts.setdefault(key, [0, mu])[0] += 1
+    return max(counts.values(), key=lambda c: c[0])[1]
+
+
+def infeasibility_reason(screens: Sequence[ModeScreen], tau_M: float, tau_m: float
+                         ) -> str | None:
+    """Why no triple of the feasibility grid can be certified, from exact facts, or None.
+
+    Each screen is exact for its triple: a continuous-time loop that is not Hurwitz cannot be
+    certified at any τ_M, and a synchronous period in ``(τ_m, τ_M]`` at which periodic sampling
+    is unstable is an admissible sampling that does not converge.  When every triple fails one
+    of the two, no method can certify any of them; the mode named is the one that blocks most
+    triples.
+    """
+    unstable = [r for r in screens if r.abscissa >= 0]
+    if len(unstable) == len(screens):
+        return ("the continuous-time loop (tau_M -> 0) is unstable for every triple of the grid "
+                f"(cbar from {GRID_CBAR[0]:g} to {GRID_CBAR[-1]:g}, lambda/theta from "
+                f"{GRID_LAMBDA_RATIO[0]:g} to {GRID_LAMBDA_RATIO[-1]:g}): "
+                f"{_mode_name(_most_common([r.abscissa_mode for r in unstable]))} blocks it")
+    sampled = [r for r in screens if r.abscissa < 0]
+    if all(tau_m < r.limit <= tau_M for r in sampled):
+        return (f"synchronous periodic sampling at a period up to tau_M = {tau_M:g} s is "
+                f"unstable for every triple of the grid whose continuous-time loop is stable "
+                f"({len(sampled)} of {len(screens)}): "
+                f"{_mode_name(_most_common([r.limit_mode for r in sampled]))} blocks it")
+    return None
+
+
+def feasibility_grid(network: Network, tau_M: float, tau_m: float = 0.0
+                     ) -> tuple[list[tuple[float, float, float]], list[ModeScreen]]:
+    """The triples of the feasibility grid that pass the exact screen, most robust first, and
+    the screen of every triple of the grid.
+
+    A triple passes when its continuous-time loop is Hurwitz and synchronous periodic sampling
+    is stable at every period of :data:`ROBUSTNESS_PERIODS` ``· τ_M`` up to ``τ_M`` (those in
+    ``(τ_m, τ_M]`` are exact necessary conditions).  Order: the first unstable period (larger
+    first; stable at every screened period counts as the largest), then the continuous-time
+    abscissa (more negative first), then the grid order.
+    """
+    periods = [f * tau_M for f in ROBUSTNESS_PERIODS]
+    passing, screens = [], []
+    for tt in GRID_THETA_TAU:
+        for ratio in GRID_LAMBDA_RATIO:
+            for cbar in GRID_CBAR:
+                theta = tt / tau_M
+                r = screen_modes(network, theta, ratio * theta, cbar, tau_M, periods)
+                screens.append(r)
+                if not _screened_out(r.abscissa, r.limit, tau_M, tau_m):
+                    passing.append((-r.limit, r.abscissa, len(screens),
+                                    (theta, ratio * theta, cbar)))
+    passing.sort()
+    return [p[-1] for p in passing], screens
 
 
 def _surrogate(abscissa, limit, tau_M, theta):
@@ -247,6 +374,10 @@ def tune(network: Network, tau_M: float, tau_m: float = 0.0, method: str = "wirt
     limit, engine = cast(Any, one_blas_thread()), None
     try:
         best = search.score(point)
+        if best < 0 and start is None:  # the classic start fails: the feasibility phase
+            found = search.feasibility()
+            if found is not None:
+                best, point = found
         engine = Engine(jobs, scheduler, preload=(__name__,))
         best, point = search.walk(engine, point, best)
     finally:
@@ -254,11 +385,7 @@ def tune(network: Network, tau_M: float, tau_m: float = 0.0, method: str = "wirt
             engine.close()
         limit.unregister()
     if best < 0:
-        attempts = search.attempts()
-        raise CertificateError(f"tune: none of the {len(search.evaluated)} gain triples tried "
-                               f"could be certified at tau_M = {tau_M:g} s ({attempts} needed "
-                               f"an LMI, {len(search.evaluated) - attempts} were ruled out by "
-                               f"the synchronous screen; {search.stopped})")
+        raise CertificateError(search.failure())
     theta, lam, cbar = _gains_of(point)
     if progress is not None:
         progress.describe("tune: certifying the winner again")
@@ -307,6 +434,52 @@ class _Search:
         self.best = -math.inf
         self.stopped = "converged"
         self.label = None
+        self.reason: str | None = None      # why nothing can work (feasibility phase)
+        self.passing: int | None = None     # grid triples that pass the exact screen
+        self.tried = 0                      # of them, certified (or not) by the phase
+
+    def failure(self):
+        """The one-line error when nothing was certified: the counts, and why (exact facts of
+        the feasibility grid, :func:`infeasibility_reason`) when it is known."""
+        attempts = self.attempts()
+        text = (f"tune: none of the {len(self.evaluated)} gain triples tried could be certified "
+                f"at tau_M = {self.tau_M:g} s ({attempts} needed an LMI, "
+                f"{len(self.evaluated) - attempts} were ruled out by the synchronous screen; "
+                f"{self.stopped})")
+        if self.reason is not None:
+            return f"{text}: no triple of the grid can work: {self.reason}"
+        if self.passing is not None:
+            return (f"{text}; {self.passing} triples of the feasibility grid pass the exact "
+                    f"screen and the {self.tried} most robust of them were not certified")
+        return text
+
+    def feasibility(self):
+        """The feasibility phase (module docstring): ``(value, point)`` of the first certified
+        triple of the ranked grid, or None (the reason, when exact facts give one, is kept
+        for :meth:`failure`)."""
+        candidates, screens = feasibility_grid(self.network, self.tau_M, self.tau_m)
+        self.reason = infeasibility_reason(screens, self.tau_M, self.tau_m)
+        self.passing = len(candidates)
+        limit = max(1, int(FEASIBILITY_SHARE * self.budget))
+        for theta, lam, cbar in candidates:
+            if self.tried >= limit or self.spent() or self.out_of_time():
+                break
+            u = [math.log(theta), math.log(lam / theta), math.log(cbar)]
+            if _key_of(u) in self.cache:
+                continue
+            self.tried += 1
+            if self.progress is not None:
+                self.progress.update(1, status=f"feasibility: theta = {theta:.4g}, lambda = "
+                                     f"{lam:.4g}, cbar = {cbar:.4g}")
+            if not _certifies(self.network, theta, lam, cbar, self.tau_M, self.tau_m,
+                              self.method):
+                a, h = screen(self.network, theta, lam, cbar, self.tau_M, self.tau_m)
+                self.score(u, (-1.0, a, h))
+                continue
+            value = self.score(u)
+            if value >= 0:
+                return value, u
+        return None
 
     def out_of_time(self):
         if self.time_limit is not None and time.perf_counter() - self.t0 >= self.time_limit:

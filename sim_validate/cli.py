@@ -143,12 +143,15 @@ def get_parser() -> argparse.ArgumentParser:
                      help="minimum sampling interval (s; default: the embedded example's, "
                      "else 0)")
     val.add_argument("--runs", type=_count, default=100)
-    val.add_argument("--duration", type=_positive, default=20.0)
+    val.add_argument("--duration", type=_positive, default=None, metavar="S",
+                     help="seconds per run (default 20, lengthened to five time constants of "
+                     "a slow certified decay rate, at most 600)")
     val.add_argument("--output-dt", type=_positive, default=0.05)
     val.add_argument("--seed", type=_seed, default=0)
     val.add_argument("--v0", type=_finite, default=0.0, help="leader velocity (m = 1)")
-    val.add_argument("--tolerance", type=_positive, default=1e-3,
-                     help="pass when final error <= tolerance x max error (default 1e-3)")
+    val.add_argument("--tolerance", type=_positive, default=None,
+                     help="pass when final error <= tolerance x max error (default 1e-3, or "
+                     "the fall a slow certified decay rate implies over the run)")
     add_campaign_options(val, "runs", "report.json and the summary figure (summary.png, .svg)")
     val.add_argument("--no-bound", action="store_true",
                      help="skip the Theorem 24 region and the (2.23) check")
@@ -777,10 +780,11 @@ def _validate_on(engine, args, network, gains, sampling, directory, out):
     if not args.no_bound:
         region, bound = theorem24_region(network, gains, tau_M, tau_m)
         region = {"evaluated": True, **region}
+    duration, tolerance, horizon = _horizon(args, certificate)
     with progress_for(args, "sim-validate validate", total=args.runs, unit="run") as progress:
         report = validate(network, gains, tau_M, tau_m, runs=args.runs,
-                          duration=args.duration, output_dt=args.output_dt, seed=args.seed,
-                          leader_v0=args.v0, tolerance=args.tolerance, jobs=args.jobs,
+                          duration=duration, output_dt=args.output_dt, seed=args.seed,
+                          leader_v0=args.v0, tolerance=tolerance, jobs=args.jobs,
                           bound=bound, progress=progress,
                           cascade_depth=certificate.get("cascade_depth", 1),
                           directory=directory, resume=args.resume is not None, engine=engine)
@@ -806,8 +810,8 @@ def _validate_on(engine, args, network, gains, sampling, directory, out):
             region["bound_2_23_note"] = ("not checked: (2.23) is Theorem 24's claim, made only "
                                          "inside its region")
     d = {"graph": network.name, "gains": gains.as_dict(), "sampling": sampling.as_dict(),
-         "tau_m": tau_m, "tau_M": tau_M, "duration": args.duration,
-         "output_dt": args.output_dt, "seed": args.seed, "tolerance": args.tolerance, **d,
+         "tau_m": tau_m, "tau_M": tau_M, "duration": duration, "horizon": horizon,
+         "output_dt": args.output_dt, "seed": args.seed, "tolerance": tolerance, **d,
          "certificate": certificate, "theorem24_region": region}
     if directory is not None:
         from .plots import plot_validation_summary
@@ -823,6 +827,28 @@ def _validate_on(engine, args, network, gains, sampling, directory, out):
     failed = (report.passed != report.runs or certificate.get("decay_consistent") is False
               or bool(bound_check and bound_check["violations"]))
     return EXIT_FAILED if failed else 0
+
+
+#: Run length and pass tolerance of ``validate`` when the options are not given.
+DEFAULT_DURATION, DEFAULT_TOLERANCE = 20.0, 1e-3
+
+
+def _horizon(args, certificate):
+    """``(duration, tolerance, source)`` of the runs: the options when given (a given
+    ``--duration`` keeps the default tolerance); else the defaults, adapted to a slow certified
+    decay rate (:func:`sim_validate.validate.adapted_run`)
+    so that a slow certified rate is not judged by a fall it does not claim."""
+    from .validate import adapted_run
+
+    duration = DEFAULT_DURATION if args.duration is None else args.duration
+    tolerance = DEFAULT_TOLERANCE if args.tolerance is None else args.tolerance
+    rate = certificate.get("decay_rate") if certificate.get("certified") else None
+    if rate is None or args.duration is not None:  # a given run length is judged as asked
+        return duration, tolerance, "options" if args.duration is not None else "default"
+    duration, tol = adapted_run(rate, duration, tolerance, certificate.get("cascade_depth", 1))
+    tolerance = tolerance if args.tolerance is not None else tol
+    changed = (duration, tolerance) != (DEFAULT_DURATION, DEFAULT_TOLERANCE)
+    return duration, tolerance, "adapted to the certified rate" if changed else "default"
 
 
 def _cmd_validate_switching(args, graphs, out):
@@ -841,12 +867,13 @@ def _cmd_validate_switching(args, graphs, out):
 
     networks = [net for net, _ in graphs]
     sampling = _validate_sampling(args, graphs)
+    duration = DEFAULT_DURATION if args.duration is None else args.duration
     with progress_for(args, "sim-validate validate (certificate)", unit="LMI") as progress:
         cert = certify_switching(networks, args.theta, args.lam, args.cbar, sampling.tau_M,
                                  alpha=args.alpha, average_dwell=args.average_dwell,
                                  progress=progress)
     d = {"graphs": cert.names, "gains": cert.gains, "sampling": sampling.as_dict(),
-         "duration": args.duration, "output_dt": args.output_dt, "seed": args.seed,
+         "duration": duration, "output_dt": args.output_dt, "seed": args.seed,
          "certificate": {k: v for k, v in cert.as_dict().items() if k != "solve_seconds"}}
     if not cert.certified:
         d["validation"] = None
@@ -858,7 +885,7 @@ def _cmd_validate_switching(args, graphs, out):
         return EXIT_FAILED
     with progress_for(args, "sim-validate validate", total=args.runs, unit="run") as progress:
         report = validate_switching(networks, cert, sampling.tau_M, sampling.tau_m,
-                                    runs=args.runs, duration=args.duration,
+                                    runs=args.runs, duration=duration,
                                     average_dwell=args.average_dwell, chatter=args.chatter,
                                     output_dt=args.output_dt, seed=args.seed,
                                     leader_v0=args.v0, progress=progress)

@@ -19,7 +19,8 @@ if TYPE_CHECKING:  # for the annotations only: these modules need nothing of thi
     from .schedule import Schedule
     from .switching import SwitchingSignal
 
-__all__ = ["SimulationResult", "RateEstimate", "estimate_decay_rate", "estimate_rates",
+__all__ = ["SimulationResult", "RateEstimate", "estimate_decay_rate", "estimate_envelope_rate",
+           "estimate_rates",
            "VIOLATIONS_SHOWN"]
 
 #: Packet-loss violations listed (earliest first) in :meth:`SimulationResult.summary`.
@@ -56,6 +57,21 @@ def estimate_decay_rate(t: ArrayLike, error: ArrayLike) -> float:
         return math.nan
     slope = np.polyfit(t[start:stop], np.log(e[start:stop]), 1)[0]
     return float(-slope)
+
+
+def estimate_envelope_rate(t: ArrayLike, error: ArrayLike) -> float:
+    """:func:`estimate_decay_rate` of the error's upper envelope ``max_{s >= t} error(s)``.
+
+    A certificate ``error(t) <= c e^{-αt}`` bounds the envelope as well, and the envelope does
+    not dip with an oscillating mode: a lightly damped slow consensus mode (e.g. the
+    ``-0.019 ± 0.037j`` 1/s mode of a 5 x 5 grid at ``(23, 0.089, 10)``) makes ``log error``
+    plunge twice per period, which moved the plain least-squares slope of 8 runs between 0.013
+    and 0.020 1/s against a true rate of 0.0189 1/s; the envelope gave 0.0185-0.0186.  On a
+    monotone error the two are the same number.
+    """
+    e = np.asarray(error, dtype=float)
+    finite = np.where(np.isfinite(e), e, np.inf)  # a divergence stays in the envelope
+    return estimate_decay_rate(t, np.maximum.accumulate(finite[::-1])[::-1])
 
 
 @dataclass(frozen=True)

@@ -46,14 +46,14 @@ from synth.graph import Network
 from synth.progress import Progress
 
 from .model import Gains
-from .result import estimate_decay_rate
+from .result import estimate_envelope_rate
 from .scenario import Scenario, random_initial_state
 from .signals import LeaderInput
 from .simulate import simulate
 
 __all__ = ["ValidationReport", "validate", "run_seeds", "INITIAL_SEED_OFFSET",
            "certificate_summary", "theorem24_region", "decay_consistent", "DECAY_RTOL",
-           "CERTIFICATE_ENGINE"]
+           "CERTIFICATE_ENGINE", "adapted_run", "RATE_TIME_CONSTANTS", "MAX_ADAPTED_DURATION"]
 
 #: Offset between the sampling seed and the initial-state seed of a run.
 INITIAL_SEED_OFFSET = 1_000_003
@@ -83,8 +83,45 @@ INITIAL_SEED_OFFSET = 1_000_003
 #: rates along a chain.  On Figure 2.3 (d = 7) it lowers the slope of a 12 s run from the
 #: certified 1.16 1/s to 0.73 1/s for the tuned gains of ``synth gains``.  The comparison is
 #: therefore made on ``Σ ||e_i|| / (1 + t)^{d-1}`` (``adjusted_rate``): the same test for
-#: ``sim-validate validate`` and the design card of ``synth gains``.
+#: ``sim-validate validate`` and the design card of ``synth gains``.  Its rate is that of the
+#: upper envelope (:func:`sim_validate.result.estimate_envelope_rate`), which the certificate
+#: bounds as well and which does not dip with a lightly damped slow mode; on a monotone error
+#: (Figure 2.3) it is the plain slope.
 DECAY_RTOL = 0.2
+
+#: Time constants ``1/α`` of a certified rate that a run judging it lasts at least
+#: (:func:`adapted_run`): the slope is fitted from ``1/e`` of the peak on
+#: (:func:`sim_validate.result.estimate_decay_rate`), so five leave four for the fit.
+RATE_TIME_CONSTANTS = 5.0
+#: Longest run (s) :func:`adapted_run` asks for: a certified rate slower than
+#: ``RATE_TIME_CONSTANTS / MAX_ADAPTED_DURATION`` (0.0083 1/s) is judged over fewer time
+#: constants (simulation cost grows with the run's length).
+MAX_ADAPTED_DURATION = 600.0
+
+
+def adapted_run(rate: float | None, duration: float, tolerance: float = 1e-3,
+                cascade_depth: int = 1) -> tuple[float, float]:
+    """``(duration, tolerance)`` of runs that judge a certified decay rate ``α = rate``.
+
+    A fixed fall (final error at most ``tolerance`` of the peak) within a fixed run is a claim
+    the certificate does not make when α is slow: a run of ``T`` seconds at the certified rate
+    falls by ``e^{-αT}`` only.  So the run is lengthened to ``RATE_TIME_CONSTANTS / α``
+    seconds when it is shorter (at most :data:`MAX_ADAPTED_DURATION`), and the fall asked of it
+    is the one the certified rate, less the rate check's tolerance, implies over the run:
+    ``max(tolerance, min(1, (1 + T)^{d-1} e^{-(1 - DECAY_RTOL) α T}))`` for a cascade of depth
+    ``d`` (its claim carries the transient ``(1 + t)^{d-1}``; where that exceeds 1 no fall is
+    asked, and the slope alone judges the rate).  Where the certified rate brings the error
+    down by more than ``1/tolerance`` within ``duration`` (every fast rate), both are returned
+    unchanged; a rate the runs contradict still fails, by the fall or by the slope
+    (:func:`decay_consistent`).  Without a positive rate nothing is changed.
+    """
+    if rate is None or not math.isfinite(rate) or rate <= 0:
+        return duration, tolerance
+    needed = min(math.ceil(RATE_TIME_CONSTANTS / rate), MAX_ADAPTED_DURATION)
+    duration = max(float(duration), float(needed))
+    log_fall = (cascade_depth - 1) * math.log1p(duration) - (1.0 - DECAY_RTOL) * rate * duration
+    return duration, max(tolerance, math.exp(min(0.0, log_fall)))
+
 
 #: What :func:`certificate_summary` reports as the engine.
 CERTIFICATE_ENGINE = "sampled-data LMI"
@@ -175,8 +212,7 @@ def run_one(template, params):
     peak = float(np.nanmax(total)) if total.size else math.nan
     ok = (not res.diverged) and np.isfinite(final) and final <= t["tolerance"] * peak
     degree = t.get("cascade_depth", 1) - 1
-    adjusted = (estimate_decay_rate(res.t, total / (1.0 + res.t) ** degree) if degree > 0
-                else res.decay_rate())
+    adjusted = estimate_envelope_rate(res.t, total / (1.0 + res.t) ** degree)
     out = {"run": k, "sampling_seed": sampling_seed, "initial_seed": initial_seed,
            "final_error": final, "max_error": peak, "decay_rate": res.decay_rate(),
            "adjusted_rate": adjusted, "diverged_at": res.diverged_at, "passed": bool(ok)}

@@ -5,11 +5,14 @@ top-level error handling that maps exceptions onto exit statuses."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 import signal
 import sys
-from collections.abc import Callable
+import threading
+import time
+from collections.abc import Callable, Iterator
 from typing import NoReturn, TextIO
 
 from .exceptions import EXIT_INPUT, EXIT_NO_CERTIFICATE, SynthError
@@ -31,6 +34,57 @@ class Terminated(BaseException):
 
 def _raise_terminated(signum, frame):
     raise Terminated()
+
+
+#: Seconds the main thread is given to act on SIGINT or SIGTERM before :class:`_Watchdog` ends
+#: the process itself (a native solve holds the main thread: Python runs its signal handlers
+#: only between bytecodes of the main thread, so a handler could wait minutes for Clarabel).
+SIGNAL_GRACE = 1.5
+
+
+class _Watchdog:
+    """Ends the process within :data:`SIGNAL_GRACE` seconds of SIGINT or SIGTERM, whatever the
+    main thread is doing.
+
+    CPython's C-level signal handler runs at once in whichever thread the kernel picks and
+    writes the signal number to the wakeup file descriptor (:func:`signal.set_wakeup_fd`);
+    the Python-level handler (KeyboardInterrupt, :class:`Terminated`) runs later, when the
+    main thread next executes bytecode.  A daemon thread blocked on that descriptor (without
+    the GIL) therefore learns of the signal at once even while the main thread sits in a native
+    solve (Clarabel releases the GIL while it iterates).  It gives the main thread
+    :data:`SIGNAL_GRACE` seconds to end the command through the usual path (its one-line
+    message and status, ``finally`` blocks), then prints the same line, unless it was printed,
+    and ends the process with ``os._exit(128 + signal)``: buffered output is dropped, never
+    half-written (results are written atomically), and Dask's workers exit with their parent.
+    """
+
+    def __init__(self, label: str) -> None:
+        self.label, self.handled = label, False
+        self._read, self._write = os.pipe()
+        os.set_blocking(self._write, False)
+        self._previous = signal.set_wakeup_fd(self._write, warn_on_full_buffer=False)
+        threading.Thread(target=self._watch, name="signal-watchdog", daemon=True).start()
+
+    def _watch(self) -> None:
+        while True:
+            try:
+                data = os.read(self._read, 1)
+            except OSError:
+                return
+            if not data:
+                return  # closed: the command ended
+            if data[0] in (signal.SIGINT, signal.SIGTERM):
+                time.sleep(SIGNAL_GRACE)
+                if not self.handled:
+                    name = "SIGINT" if data[0] == signal.SIGINT else "SIGTERM"
+                    what = "interrupted" if data[0] == signal.SIGINT else "terminated"
+                    os.write(2, f"{self.label}: {what} ({name}); partial results were not "
+                                "written\n".encode())
+                os._exit(128 + data[0])
+
+    def close(self) -> None:
+        signal.set_wakeup_fd(self._previous)
+        os.close(self._write)  # the watching thread reads end-of-file and returns
 
 
 def _forget_interrupt() -> None:
@@ -145,11 +199,30 @@ def run_main(prog: str, handler: Callable[[argparse.Namespace, TextIO], int],
     """
     command = getattr(args, "command", None)
     label = f"{prog} {command}" if command else prog
-    previous = None
+    with _signal_handling(label) as watchdog:
+        return _run_handled(label, handler, args, watchdog)
+
+
+@contextlib.contextmanager
+def _signal_handling(label: str) -> Iterator[_Watchdog | None]:
+    """SIGTERM raises :class:`Terminated` in the main thread, and a :class:`_Watchdog` ends the
+    process if the main thread cannot act on a signal in time; both undone on exit (nothing
+    is set up outside the main thread, e.g. a test calling ``main()`` from a thread)."""
     try:
         previous = signal.signal(signal.SIGTERM, _raise_terminated)
-    except ValueError:  # not the main thread (a test calling main() from a thread)
-        previous = None
+    except ValueError:
+        yield None
+        return
+    watchdog = _Watchdog(label)
+    try:
+        yield watchdog
+    finally:
+        watchdog.close()
+        signal.signal(signal.SIGTERM, previous)
+
+
+def _run_handled(label, handler, args, watchdog):
+    """The body of :func:`run_main`: each exception onto its line and status."""
     try:
         return handler(args, sys.stdout)
     except SynthError as exc:
@@ -167,9 +240,11 @@ def run_main(prog: str, handler: Callable[[argparse.Namespace, TextIO], int],
         return 0
     except KeyboardInterrupt:
         _forget_interrupt()
+        _handled(watchdog)
         print(f"{label}: interrupted (SIGINT); partial results were not written", file=sys.stderr)
         return EXIT_SIGINT
     except Terminated:
+        _handled(watchdog)
         print(f"{label}: terminated (SIGTERM); partial results were not written", file=sys.stderr)
         return EXIT_SIGTERM
     except Exception as exc:  # an unexpected bug: one line unless SYNTH_DEBUG is set
@@ -178,6 +253,9 @@ def run_main(prog: str, handler: Callable[[argparse.Namespace, TextIO], int],
         print(f"{label}: internal error: {type(exc).__name__}: {exc} "
               "(set SYNTH_DEBUG=1 for a traceback)", file=sys.stderr)
         return 1
-    finally:
-        if previous is not None:
-            signal.signal(signal.SIGTERM, previous)
+
+
+def _handled(watchdog):
+    """The main thread printed the signal's line: the watchdog does not print it again."""
+    if watchdog is not None:
+        watchdog.handled = True

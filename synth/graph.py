@@ -46,7 +46,7 @@ from numpy.typing import ArrayLike, NDArray
 from .exceptions import GraphError, InputError
 from .validation import is_integer as _is_int
 
-__all__ = ["Network", "load_graph_file", "parse_graph_dict"]
+__all__ = ["Network", "load_graph_file", "parse_graph_dict", "random_network"]
 
 _EDGE_FORM_KEYS = {"name", "followers", "edges", "leader", "weights"}
 _MATRIX_FORM_KEYS = {"name", "adjacency", "pinning"}
@@ -386,6 +386,39 @@ class Network:
     def __repr__(self):
         return (f"Network(name={self.name!r}, followers={self.N}, edges={self.n_edges}, "
                 f"pinned={self.pinned})")
+
+
+def random_network(N: int, edges_per_follower: float = 3, seed: int = 0,
+                   name: str | None = None) -> Network:
+    """A random digraph of ``N`` followers: a spanning tree rooted at the leader, about
+    ``edges_per_follower · N`` edges, unit weights, and about ``N/50`` pinned followers (at
+    least the tree's root).
+
+    The family of the scaling benchmarks (``benchmarks/``) and of the tests: the tree (each
+    follower in a random order receives from one earlier follower) guarantees Assumption 19;
+    the other edges are drawn uniformly, so with two or more per follower most followers sit
+    in one strongly connected block with cycles.  The same ``seed`` gives the same graph.
+    """
+    if N < 1:
+        raise InputError(f"a random network needs at least one follower, got {N!r}")
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(N)
+    pairs = set()
+    for k in range(1, N):
+        pairs.add((int(order[rng.integers(0, k)]), int(order[k])))
+    possible = N * (N - 1)
+    while len(pairs) < min(edges_per_follower * N, possible):
+        j, i = (int(v) for v in rng.integers(0, N, size=2))
+        if i != j:
+            pairs.add((j, i))
+    pins = {int(order[0])} | {int(v) for v in rng.choice(N, max(1, N // 50), replace=False)}
+    pinning = np.zeros(N)
+    pinning[list(pins)] = 1.0
+    if not pairs:  # one follower: pinned, no edge
+        return Network([], [], [], pinning, name=name or f"random-{N}")
+    senders, receivers = zip(*sorted(pairs))
+    return Network(senders, receivers, np.ones(len(senders)), pinning,
+                   name=name or f"random-{N}")
 
 
 def parse_graph_dict(data: dict[str, Any], source: str = "graph",

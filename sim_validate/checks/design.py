@@ -8,11 +8,14 @@ that :mod:`synth` never imports :mod:`sim_validate`) and calls it with a
   (:func:`sim_validate.validate.validate`: every link sampled at its own random instants with
   intervals uniform in (τ_m, τ_M), positions uniform in [-10, 10], velocities in [-1, 1],
   observers starting at zero, leader at rest at the origin), each long enough for the
-  certified rate to bring the error down by 10⁶ (between 10 s and 60 s);
+  certified rate to bring the error down by 10⁶ (between 10 s and 60 s), and for a slow rate at
+  least five time constants (at most 600 s; :func:`sim_validate.validate.adapted_run`);
 * the verdict on the certificate's claim — ``||ξ(t)|| <= c (1 + t)^{d-1} e^{-αt} ||ξ(0)||`` for
   the certified rate α and the cascade depth ``d``
-  (:class:`synth.certify.network.NetworkCertificate`): every run converges (final
-  ``Σ||e_i||`` at most 10⁻³ of its peak, no divergence) and the
+  (:class:`synth.certify.network.NetworkCertificate`): every run converges (no divergence, and
+  the final ``Σ||e_i||`` at most ``max(10⁻³, (1 + T)^{d-1} e^{-0.8 α T})`` of its peak over a
+  run of ``T`` seconds: the fall the claim less the rate check's 20 % implies, so that a slow
+  certified rate is not judged by a fall it does not claim) and the
   worst measured rate of ``Σ||e_i|| / (1 + t)^{d-1}`` is at least ``(1 - DECAY_RTOL) α`` —
   the test of ``sim-validate validate`` (:func:`sim_validate.validate.decay_consistent`;
   :data:`sim_validate.validate.DECAY_RTOL` states why 20 %).  The plain measured rate of
@@ -36,7 +39,7 @@ from ..model import Gains
 from ..scenario import Scenario, random_initial_state
 from ..signals import LeaderInput
 from ..simulate import simulate
-from ..validate import DECAY_RTOL, decay_consistent, validate
+from ..validate import DECAY_RTOL, adapted_run, decay_consistent, validate
 
 __all__ = ["validate_design", "run_duration", "INITIAL_STATES"]
 
@@ -46,8 +49,16 @@ INITIAL_STATES = ("positions uniform in [-10, 10], velocities uniform in [-1, 1]
 #: Output grid of the check's runs, seconds (the decay-rate fit needs only a few points per
 #: time constant; the fastest certified rates here are a few 1/s).
 OUTPUT_DT = 0.05
+#: Most output points of a run (a 600 s run is written every 0.5 s).
+OUTPUT_POINTS = 1200
 #: Factor by which the certified rate must bring the error down within a run.
 DECADES = 1e6
+
+
+def output_step(duration: float) -> float:
+    """The output grid of a run: :data:`OUTPUT_DT`, coarser for long runs (at most
+    :data:`OUTPUT_POINTS` points; the decay-rate fit needs only a few per time constant)."""
+    return max(OUTPUT_DT, duration / OUTPUT_POINTS)
 
 
 def _finite(x):
@@ -55,8 +66,11 @@ def _finite(x):
 
 
 def run_duration(rate: float) -> float:
-    """Seconds for a run: ``ln(10⁶)/rate`` rounded up, clipped to [10, 60] s."""
-    return float(min(60.0, max(10.0, math.ceil(math.log(DECADES) / rate))))
+    """Seconds for a run: ``ln(10⁶)/rate`` rounded up, clipped to [10, 60] s, then lengthened
+    for a slow rate (:func:`sim_validate.validate.adapted_run`: at least five time constants,
+    at most 600 s)."""
+    base = float(min(60.0, max(10.0, math.ceil(math.log(DECADES) / rate))))
+    return adapted_run(rate, base)[0]
 
 
 def _alpha_2_23(request, sampling_seeds):
@@ -97,11 +111,13 @@ def validate_design(request: ValidationRequest) -> dict[str, Any]:
     g = request.gains
     gains = Gains(g["theta"], g["lambda"], g["cbar"])
     duration = run_duration(request.certified_rate)
+    _, tolerance = adapted_run(request.certified_rate, duration,
+                               cascade_depth=request.cascade_depth)
     # the runs of ``sim-validate validate`` with the same seeds, in this process
     network = cast(Network, request.network)
     report = validate(network, gains, request.tau_M, request.tau_m, runs=request.runs,
-                      duration=duration, output_dt=OUTPUT_DT, seed=request.seed, jobs=1,
-                      cascade_depth=request.cascade_depth)
+                      duration=duration, output_dt=output_step(duration), seed=request.seed,
+                      jobs=1, tolerance=tolerance, cascade_depth=request.cascade_depth)
     runs = report.per_run
     measured = [_finite(r["decay_rate"]) for r in runs]
     adjusted = [_finite(r["adjusted_rate"]) for r in runs]
@@ -115,7 +131,10 @@ def validate_design(request: ValidationRequest) -> dict[str, Any]:
     d = request.cascade_depth
     measure = "rate" if d == 1 else f"rate of sum ||e_i|| / (1 + t)^{d - 1}"
     if converged < len(runs):
-        verdict = f"FAIL: {len(runs) - converged} of {len(runs)} runs did not converge"
+        fall = ("" if tolerance >= 1 else f"; the claim asks a fall to {tolerance:.3g} of "
+                f"the peak within {duration:g} s")
+        verdict = (f"FAIL: {len(runs) - converged} of {len(runs)} runs did not converge "
+                   f"({sum(r['diverged_at'] is not None for r in runs)} diverged{fall})")
     elif not known:
         verdict = "FAIL: a run's decay rate could not be estimated"
     elif not consistent:
@@ -129,7 +148,8 @@ def validate_design(request: ValidationRequest) -> dict[str, Any]:
     if request.analytic is not None and request.analytic_gains is not None:
         alpha = _alpha_2_23(request, [(r["sampling_seed"], r["initial_seed"]) for r in runs])
     return {"runs": len(runs), "converged": converged, "duration": duration,
-            "output_dt": OUTPUT_DT, "tau_m": request.tau_m, "tau_M": request.tau_M,
+            "output_dt": output_step(duration), "tolerance": tolerance,
+            "tau_m": request.tau_m, "tau_M": request.tau_M,
             "initial_states": INITIAL_STATES, "seed": request.seed,
             "certified_rate": request.certified_rate, "cascade_depth": d,
             "worst_measured_rate": worst,

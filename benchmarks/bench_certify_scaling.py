@@ -450,6 +450,60 @@ def tune_ring(workdir, N=10, tau_M=0.05, budget=8):
     return lines + ([note] if note else [])
 
 
+# ----------------------------------------------------------------------------- synth gains
+#: The issue's ``synth gains`` cases: (name, network, τ_M, seconds target).
+def gains_cases():
+    """Graphs a user brings: a random 15-follower digraph with cycles (an 11-follower strongly
+    connected block), a directed 12-ring with one pin, a 5 x 5 undirected grid pinned at a
+    corner (all at τ_M = 0.05 s, target 60 s), and a random 100-follower digraph at 0.02 s
+    (target 10 min)."""
+    return [("gains-random15", random_network(15, 2, 1), 0.05, 60.0),
+            ("gains-ring12", ring(12), 0.05, 60.0),
+            ("gains-grid5x5", grid(5), 0.05, 60.0),
+            ("gains-random100", random_network(100, 3, 1), 0.02, 600.0)]
+
+
+def grid(k):
+    """The k x k undirected grid (every edge both ways), follower 1 (a corner) pinned."""
+    senders, receivers = [], []
+    for r in range(k):
+        for c in range(k):
+            for dr, dc in ((0, 1), (1, 0)):
+                if r + dr < k and c + dc < k:
+                    a, b = r * k + c, (r + dr) * k + c + dc
+                    senders += [a, b]
+                    receivers += [b, a]
+    pins = np.zeros(k * k)
+    pins[0] = 1.0
+    return Network(senders, receivers, np.ones(len(senders)), pins, name=f"grid-{k}x{k}")
+
+
+def gains_case(name, network, tau_M, seconds, workdir):
+    """``synth gains GRAPH --tau-M S --json``: seconds, memory, the recommended gains, their
+    certified rate and the simulation check's verdict."""
+    graph = Path(workdir) / f"{name}.json"
+    graph.write_text(json.dumps(network.to_dict()))
+    run = run_child(synth_command() + ["gains", str(graph), "--tau-M", repr(tau_M), "--json",
+                                       "--quiet"], workdir)
+    head = f"{name:<16} N = {network.N:<4} tau_M = {tau_M:g} s"
+    try:
+        data = json.loads(run.stdout)
+    except json.JSONDecodeError:
+        return (f"{head}: exit {run.returncode} after {run.seconds:.1f} s: "
+                f"{_first_line(run.stderr)} (target: certified gains within {seconds:g} s)")
+    cert = data.get("certified")
+    if not cert:
+        return (f"{head}: no certified gains, exit {run.returncode}, {run.seconds:.1f} s "
+                f"(target: certified gains within {seconds:g} s): NOT met")
+    g, sim = cert["gains"], cert.get("simulation") or {}
+    met = run.returncode == 0 and run.seconds <= seconds
+    return (f"{head}: ({g['theta']:.4g}, {g['lambda']:.4g}, {g['cbar']:.4g}) certified rate "
+            f"{cert['decay_rate']:.4g} 1/s, largest tau_M {_fmt(cert.get('tau_M_max'))} s; "
+            f"simulation {sim.get('verdict', '-')[:4]} over {_fmt(sim.get('duration'))} s; "
+            f"exit {run.returncode}, {run.seconds:.1f} s, {run.peak_mb:.0f} MB "
+            f"(target {seconds:g} s): {'met' if met else 'NOT met'}")
+
+
 # ------------------------------------------------------------------------------------- main
 def main(argv=None):
     """Run the cases; print the table, the statuses of failures, and the tune run."""
@@ -461,7 +515,7 @@ def main(argv=None):
     selected = [c for c in cases() if not (args.skip_large and c.large)
                 and (args.only is None or args.only in c.name)]
     run_tune = args.only is None or args.only in TUNE_NAME
-    if not selected and not run_tune:
+    if not selected and not run_tune and not any(args.only in c[0] for c in gains_cases()):
         names = ", ".join(c.name for c in cases())
         parser.error(f"no case matches {args.only!r} (cases: {names}, {TUNE_NAME})")
     by_name, notes = {}, []
@@ -489,7 +543,19 @@ def main(argv=None):
         if run_tune:
             print()
             print("\n".join(tune_ring(workdir)))
+        run_gains(args, workdir)
     return 0
+
+
+def run_gains(args, workdir):
+    """The ``synth gains`` cases that ``--only`` selects (``--skip-large``: N < 100 only)."""
+    chosen = [c for c in gains_cases() if (args.only is None or args.only in c[0])
+              and not (args.skip_large and c[1].N >= 100)]
+    if chosen:
+        print()
+        print("synth gains GRAPH --tau-M S --json as a child process (the main job)")
+    for name, network, tau_M, seconds in chosen:
+        print(gains_case(name, network, tau_M, seconds, workdir), flush=True)
 
 
 if __name__ == "__main__":

@@ -65,6 +65,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..exceptions import InputError
 from .checks import negative_definite, positive_definite
 from .split import (
     MODE_MARGIN,
@@ -111,6 +112,10 @@ class DenseCertificate:
     b: np.ndarray
     link_P: np.ndarray = field(repr=False)   # shape (L, 2, 2)
     link_W: np.ndarray = field(repr=False)   # shape (L,)
+    #: The polynomial form's ``Z`` and degree (:mod:`synth.certify.polynomial`), which ``P``
+    #: was assembled from; None for a full ``P``.  Not verified: ``P`` is.
+    Z: np.ndarray | None = field(default=None, repr=False)
+    degree: int | None = None
 
 
 def network_matrices(block: BlockData, theta: float, lam: float, cbar: float
@@ -241,10 +246,16 @@ def verify_dense(block: BlockData, theta: float, lam: float, cbar: float,
 
 
 def solve_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
-                alpha: float = 0.0, phase: bool = True) -> DenseCertificate | None:
+                alpha: float = 0.0, phase: bool = True, structure: str = "full",
+                degree: int | None = None) -> DenseCertificate | None:
     """Conditions 1–2 for one block, solved together (cvxpy + Clarabel): a
     :class:`DenseCertificate` or None.  ``phase=False`` fixes every ``b_l = 0`` (the
     gain-only supplies, to measure what the phase terms buy).
+
+    ``structure="polynomial"``: ``P = P(Z)`` of :mod:`synth.certify.polynomial` (degree
+    ``degree``, default :data:`synth.certify.polynomial.DEFAULT_DEGREE`), solved with CVXOPT
+    (whose Schur-complement steps suit few unknowns; that module says why); the certificate
+    records the assembled ``P(Z)`` and ``Z``.
 
     A fresh problem per call, so the answer does not depend on what was solved before (a
     cached DPP problem with the gains, ``τ_M`` and α as parameters measured slower: 1.7 s
@@ -253,18 +264,18 @@ def solve_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: 
     conditions 1–2 when ``Â + αI`` and ``A_o + αI`` are Hurwitz, and :func:`verify_dense`
     checks it.
     """
-    import warnings
-
     import cvxpy as cp
+
+    from . import polynomial
 
     Ahat, Bhat, Chat, W, senders = network_matrices(block, theta, lam, cbar)
     n6, L = Ahat.shape[0], W.shape[1]
-    P = cp.Variable((n6, n6), symmetric=True)
+    degree = polynomial.DEFAULT_DEGREE if degree is None else int(degree)
+    P, Z, cons = _network_lyapunov(block, structure, degree)
     rho, g = cp.Variable(L), cp.Variable(L)
-    inner = [k for k in range(L) if senders[k] >= 0]
     b: Any = cp.Variable(L) if phase else np.zeros(L)
     G, Y = np.zeros((n6, n6)), P @ (Bhat @ W)
-    for k in inner:  # Σ_l g_l C_s^T C_s and Σ_l b_l C_s^T e_l^T
+    for k in [k for k in range(L) if senders[k] >= 0]:  # Σ g_l C_s^T C_s, Σ b_l C_s^T e_l^T
         row = Chat[senders[k]]
         G = G + g[k] * np.outer(row, row)
         if phase:
@@ -273,17 +284,52 @@ def solve_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: 
             Y = Y + b[k] * E
     top = P @ Ahat
     M = cp.bmat([[top + top.T + 2 * alpha * P + G, Y], [Y.T, -cp.diag(rho)]])
-    cons = [(M + M.T) / 2 << -MODE_MARGIN * np.eye(n6 + L), rho >= 1]
+    cons += [(M + M.T) / 2 << -MODE_MARGIN * np.eye(n6 + L), rho >= 1]
     exogenous = [k for k in range(L) if senders[k] < 0]
     if exogenous:
         cons.append(g[exogenous] == 0)
         if phase:
             cons.append(b[exogenous] == 0)
+    Ps, Ws = _link_constraints(cons, senders, theta, lam, tau_M, alpha, rho, g, b)
+    if not _solved_with(cp.Problem(cp.Minimize(0), cons), structure) or Z.value is None:
+        return None
+    b_value = np.array(b.value) if phase else np.zeros(L)
+    polynomial_form = structure == "polynomial"
+    P_value = (polynomial.polynomial_matrix(block.H, Z.value, degree) if polynomial_form
+               else np.array(P.value))
+    return DenseCertificate(P_value, np.array(rho.value), np.array(g.value),
+                            b_value, np.array([p.value for p in Ps]),
+                            np.array([max(float(w.value), 0.0) for w in Ws]),
+                            Z=np.array(Z.value) if polynomial_form else None,
+                            degree=degree if polynomial_form else None)
+
+
+def _network_lyapunov(block, structure, degree):
+    """``(P, Z, constraints)``: the network Lyapunov matrix of :func:`solve_dense` (full, or
+    ``P(Z)`` with ``Z ⪰ Z_FLOOR I``) and its variable."""
+    import cvxpy as cp
+
+    from . import polynomial
+
+    if structure == "polynomial":
+        P, Z = polynomial.polynomial_lyapunov(block.H, degree)
+        return P, Z, [Z >> polynomial.Z_FLOOR * np.eye(Z.shape[0])]
+    if structure == "full":
+        n6 = 6 * block.H.shape[0]
+        P = cp.Variable((n6, n6), symmetric=True)
+        return P, P, []
+    raise InputError(f"unknown structure {structure!r} (valid: full, polynomial)")
+
+
+def _link_constraints(cons, senders, theta, lam, tau_M, alpha, rho, g, b):
+    """Condition 2 for every link (appended to ``cons``); ``(P_l, W_l)`` variables."""
+    import cvxpy as cp
+
     Mx = link_matrices(theta, lam)[0]
     pen = (math.pi**2 / 4) * math.exp(-2 * alpha * tau_M)
     Ps: list[Any] = []
     Ws: list[Any] = []
-    for k in range(L):
+    for k in range(len(senders)):
         Pl, Wl = cp.Variable((2, 2), symmetric=True), cp.Variable(nonneg=True)
         X = _link_lmi_expr(Pl, Wl, Mx, tau_M**2, pen, 2 * alpha, rho[k], g[k], b[k])
         if senders[k] < 0:
@@ -291,31 +337,37 @@ def solve_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: 
         cons.append(X << -LINK_MARGIN * np.eye(X.shape[0]))
         Ps.append(Pl)
         Ws.append(Wl)
-    prob = cp.Problem(cp.Minimize(0), cons)
+    return Ps, Ws
+
+
+def _solved_with(prob, structure):
+    """Solve (CVXOPT for the polynomial structure, Clarabel for a full P); whether optimal."""
+    import warnings
+
+    import cvxpy as cp
+
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            prob.solve(solver=cp.CLARABEL)
-        except cp.error.SolverError:
-            return None
-    if prob.status != "optimal" or P.value is None:
-        return None
-    b_value = np.array(b.value) if phase else np.zeros(L)
-    return DenseCertificate(np.array(P.value), np.array(rho.value), np.array(g.value),
-                            b_value, np.array([p.value for p in Ps]),
-                            np.array([max(float(w.value), 0.0) for w in Ws]))
+            prob.solve(solver=cp.CVXOPT if structure == "polynomial" else cp.CLARABEL)
+        except (cp.error.SolverError, ArithmeticError, ValueError):
+            return False
+    return prob.status == "optimal"
 
 
 def certify_block_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
-                        alpha: float = 0.0, phase: bool = True) -> BlockCertificate:
-    """Certify a block with conditions 1–3 (no eigendecomposition; small blocks);
-    ``phase`` as in :func:`solve_dense`."""
+                        alpha: float = 0.0, phase: bool = True, structure: str = "full"
+                        ) -> BlockCertificate:
+    """Certify a block with conditions 1–3 (no eigendecomposition); ``phase`` and
+    ``structure`` as in :func:`solve_dense` (the record's ``form`` is ``"dense"`` for a full
+    ``P``, ``"polynomial"`` for ``P(Z)``)."""
     _gains_check(theta, lam, cbar)
     start = time.perf_counter()
-    out = BlockCertificate(False, "", tau_M, alpha, None, form="dense")
-    network = solve_dense(block, theta, lam, cbar, tau_M, alpha, phase)
+    form = "polynomial" if structure == "polynomial" else "dense"
+    out = BlockCertificate(False, "", tau_M, alpha, None, form=form)
+    network = solve_dense(block, theta, lam, cbar, tau_M, alpha, phase, structure)
     if network is None:
-        out.status = ("not certified: the dense LMI (network and per-link supplies) has no "
+        out.status = (f"not certified: the {form} LMI (network and per-link supplies) has no "
                       "solution")
         out.seconds = time.perf_counter() - start
         return out
@@ -349,7 +401,8 @@ def _verdicts(best, attempt, name, unit, progress):
 
 
 def dense_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha: float = 0.0,
-                  rel_tol: float = DENSE_REL_TOL, progress: Progress | None = None
+                  rel_tol: float = DENSE_REL_TOL, progress: Progress | None = None,
+                  structure: str = "full"
                   ) -> tuple[float | None, BlockCertificate | None]:
     """The largest certified ``τ_M`` of a block with the dense form: ``(tau, cert)`` or
     ``(None, None)``.
@@ -364,7 +417,8 @@ def dense_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha
     if not math.isfinite(h):
         h = 64.0 / theta
     best: dict[float, BlockCertificate] = {}
-    ok = _verdicts(best, lambda tau: certify_block_dense(block, theta, lam, cbar, tau, alpha),
+    ok = _verdicts(best, lambda tau: certify_block_dense(block, theta, lam, cbar, tau, alpha,
+                                                         structure=structure),
                    "tau_M", "s", progress)
     tau = h / 2
     if ok(tau):
@@ -385,12 +439,13 @@ def dense_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha
 
 def dense_decay_rate(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
                      rel_tol: float = 2e-2, lower: float | None = None,
-                     progress: Progress | None = None
+                     progress: Progress | None = None, structure: str = "full"
                      ) -> tuple[float | None, BlockCertificate | None]:
     """The largest certified decay rate of a block at ``τ_M`` with the dense form;
     ``(None, None)`` if not even α = 0 is certified."""
     best: dict[float, BlockCertificate] = {}
-    ok = _verdicts(best, lambda a: certify_block_dense(block, theta, lam, cbar, tau_M, a),
+    ok = _verdicts(best, lambda a: certify_block_dense(block, theta, lam, cbar, tau_M, a,
+                                                       structure=structure),
                    "alpha", "1/s", progress)
     lo = 0.0
     if lower and ok(float(lower)):

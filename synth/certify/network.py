@@ -270,8 +270,9 @@ def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True
     blocks = []
     for comp, g, name in zip(comps, order, names):
         if method == "auto":
-            if comp.n <= AUTO_BLOCK_LIMIT:
-                blocks.append(_Block(name, "wirtinger", system=comp))
+            if comp.n <= AUTO_BLOCK_LIMIT:  # the spectral forms are its fallback
+                blocks.append(_Block(name, "wirtinger", system=comp,
+                                     data=block_data(network, g)))
             else:
                 blocks.append(_Block(name, "spectral", data=block_data(network, g)))
         else:
@@ -297,6 +298,14 @@ def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0, progress=No
         retry = certify(full, tau_M, tau_m, block.method, alpha)
         if retry.certified:
             block.system, cert, structure_used = full, retry, "full"
+    if not cert.certified and block.data is not None:
+        # auto's fallback: a spectral form of the same block (its certificate holds for every
+        # interval up to tau_M, so for every tau_m too)
+        fallback = _Block(block.name, "spectral", data=block.data)
+        found = _certify_block(fallback, theta, lam, cbar, tau_M, tau_m, alpha, progress)
+        if found[0]:
+            block.method, block.system = "spectral", None
+            return found
     return cert.certified, cert.margin, cert.status, {"structure": structure_used}, cert
 
 
@@ -579,6 +588,10 @@ def _verify_block(block, cert, theta, lam, cbar, tau_M, tau_m):
             return Verification(CertificateStatus.CERTIFIED, checks.get("margin"))
         return Verification(checks.get("outcome", CertificateStatus.NOT_CERTIFIED), None,
                             checks["failed"])
+    if isinstance(cert, BlockCertificate) and block.data is not None:
+        # auto fell back to a spectral form for this block (see _certify_block)
+        return _verify_block(_Block(block.name, "spectral", data=block.data), cert, theta, lam,
+                             cbar, tau_M, tau_m)
     if isinstance(cert, BlockCertificate) or cert.method != block.method:
         return _network_refusal(f"a {block.method} block needs a {block.method} certificate")
     return verify_values(block.system, block.method, cert.values, tau_M, tau_m, cert.alpha)

@@ -366,12 +366,41 @@ def _distinct_modes(mu):
 DENSE_NETWORK_LIMIT = 8
 
 
+#: The forms of a block's certificate (``form=``): ``auto`` tries :func:`forms_for` in order.
+FORMS = ("auto", "dense", "polynomial", "modal")
+
+
+def forms_for(block: BlockData, form: str = "auto") -> list[str]:
+    """The forms ``certify_block`` tries, in order, decided from the block's size before
+    anything is built.
+
+    ``auto``: the dense form up to :data:`DENSE_NETWORK_LIMIT` followers (the tightest: a full
+    ``P``), else the polynomial form (:mod:`synth.certify.polynomial`) while the network LMI
+    has at most :data:`synth.certify.polynomial.POLYNOMIAL_ROWS_LIMIT` rows, then the modal
+    form (any size; milliseconds per solve, but it pays κ) as the fallback when the first
+    fails.  A symmetric H (an undirected graph: κ = 1, the modal form's only loss is its
+    tie) takes the modal form first and the polynomial one as its fallback.  Any other
+    ``form``: that one only.
+    """
+    from .polynomial import POLYNOMIAL_ROWS_LIMIT
+
+    if form not in FORMS:
+        raise InputError(f"unknown form {form!r} (valid: {', '.join(FORMS)})")
+    if form != "auto":
+        return [form]
+    n = block.H.shape[0]
+    if n <= DENSE_NETWORK_LIMIT:
+        return ["dense", "modal"]
+    if 6 * n + block.links > POLYNOMIAL_ROWS_LIMIT:
+        return ["modal"]
+    if np.array_equal(block.H, block.H.T):
+        return ["modal", "polynomial"]
+    return ["polynomial", "modal"]
+
+
 def _form(block, form):
-    if form == "auto":
-        return "dense" if block.H.shape[0] <= DENSE_NETWORK_LIMIT else "modal"
-    if form not in ("dense", "modal"):
-        raise InputError(f"unknown form {form!r} (valid: auto, dense, modal)")
-    return form
+    """The first form :func:`forms_for` gives."""
+    return forms_for(block, form)[0]
 
 
 def certify_block(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
@@ -390,8 +419,20 @@ def certify_block(block: BlockData, theta: float, lam: float, cbar: float, tau_M
         network and the links, for blocks of at most :data:`DENSE_NETWORK_LIMIT` followers
         with ``auto``; ``link`` is then unused).
     """
-    if _form(block, form) == "dense":
-        return certify_block_dense(block, theta, lam, cbar, tau_M, alpha)
+    first = None
+    for chosen in forms_for(block, form):
+        cert = _certify_form(block, theta, lam, cbar, tau_M, alpha, link, progress, chosen)
+        if cert.certified:
+            return cert
+        first = first or cert
+    return cast(BlockCertificate, first)
+
+
+def _certify_form(block, theta, lam, cbar, tau_M, alpha, link, progress, form):
+    """:func:`certify_block` with one form."""
+    if form in ("dense", "polynomial"):
+        return certify_block_dense(block, theta, lam, cbar, tau_M, alpha,
+                                   structure="full" if form == "dense" else "polynomial")
     _gains_check(theta, lam, cbar)
     start = time.perf_counter()
     link = link if link is not None else certify_link(theta, lam, tau_M, alpha)
@@ -458,7 +499,7 @@ def verify_block(block: BlockData, theta: float, lam: float, cbar: float,
         verified, ``outcome`` (:class:`synth.certify.outcome.CertificateStatus`; absent: not
         certified).
     """
-    if cert.form == "dense":
+    if cert.form in ("dense", "polynomial"):
         return verify_dense(block, theta, lam, cbar, cert)
     checks: dict[str, Any] = {"failed": None}
     link = cert.link
@@ -581,11 +622,17 @@ def block_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha
 
     Returns ``(tau, BlockCertificate)`` or ``(None, None)``.
     """
-    if _form(block, form) == "dense":
-        found = dense_max_tau(block, theta, lam, cbar, alpha, progress=progress)
-        return _not_below(found, start, block, theta, lam, cbar, alpha, "dense")
-    found = _modal_max_tau(block, theta, lam, cbar, alpha, rel_tol, progress, start)
-    return _not_below(found, start, block, theta, lam, cbar, alpha, "modal")
+    best: tuple[float | None, BlockCertificate | None] = (None, None)
+    for chosen in forms_for(block, form):
+        if chosen == "modal":
+            found = _modal_max_tau(block, theta, lam, cbar, alpha, rel_tol, progress, start)
+        else:
+            found = dense_max_tau(block, theta, lam, cbar, alpha, progress=progress,
+                                  structure="full" if chosen == "dense" else "polynomial")
+        found = _not_below(found, start, block, theta, lam, cbar, alpha, chosen)
+        if found[0] is not None:  # the first form that certifies (the others: fallbacks)
+            return found
+    return best
 
 
 def _not_below(found, start, block, theta, lam, cbar, alpha, form):
@@ -624,8 +671,20 @@ def block_decay_rate(block: BlockData, theta: float, lam: float, cbar: float, ta
                      ) -> tuple[float | None, BlockCertificate | None]:
     """The largest certified decay rate of a block at ``τ_M``; ``(None, None)`` if not even
     α = 0 is certified."""
-    if _form(block, form) == "dense":
-        return dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress)
+    best: tuple[float | None, BlockCertificate | None] = (None, None)
+    for chosen in forms_for(block, form):
+        if chosen == "modal":
+            found = _modal_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress)
+        else:
+            found = dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress,
+                                     structure="full" if chosen == "dense" else "polynomial")
+        if found[0] is not None:  # the first form that certifies (the others: fallbacks)
+            return found
+    return best
+
+
+def _modal_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress):
+    """The modal form's search of :func:`block_decay_rate`."""
     if not _estimate_ok(block, theta, lam, cbar, tau_M, 0.0)[0]:
         return None, None
     lo = 0.0

@@ -442,7 +442,7 @@ def _mode_flow_stack(mus, theta, lam, cbar):
 #: Distinct eigenvalues of a block's H (rounded to 12 digits), by the bytes of H: the tuner
 #: screens hundreds of gain triples on one graph, and the eigendecomposition is the only part
 #: of a screen that grows with the block (O(N³)).
-_EIGEN_CACHE = LRUCache(8)
+_EIGEN_CACHE: LRUCache[NDArray[np.complex128]] = LRUCache(8)
 
 
 def distinct_eigenvalues(H: NDArray[np.float64]) -> NDArray[np.complex128]:

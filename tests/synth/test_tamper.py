@@ -22,6 +22,7 @@ lifted             :func:`synth.certify.lifted.lifted_verification` on the stand
 lifted-network     :func:`synth.certify.network.verify_network` of ``--method lifted`` on a path
 modal              :func:`synth.certify.spectral.verify_block` (modal form of ``--method spectral``)
 dense              :func:`synth.certify.spectral.verify_block` (dense form of ``--method spectral``)
+polynomial         the same verifier, the polynomial form (:mod:`synth.certify.polynomial`)
 network            :func:`synth.certify.network.verify_network`: the cascade of monolithic blocks
                    (``--method wirtinger``; ``auto`` assigns the default example's blocks to
                    the same wirtinger LMI, and its spectral blocks are the modal/dense cases)
@@ -353,6 +354,32 @@ def _dense():
     return Case(tau, cert, _block_verify(block), scale, swap,
                 "each link LMI absorbs its supply -rho_l z^2; at the largest tau_M a link "
                 "LMI is tight, so raising every rho_l breaks it")
+
+
+@_builder("polynomial")
+def _polynomial():
+    from synth.certify.dense import dense_max_tau
+    from synth.certify.spectral import block_data
+
+    net = Network(list(range(3)), [(k + 1) % 3 for k in range(3)], np.ones(3),
+                  np.array([1.0, 0, 0]), name="ring-3")
+    block = block_data(net, range(3))
+    tau, cert = dense_max_tau(block, *GAINS, structure="polynomial")
+    assert cert.certified and cert.form == "polynomial", cert.status
+    d = cert.network
+
+    def scale(c):  # every supply weight rho_l x 1.01
+        return dataclasses.replace(c, network=dataclasses.replace(d, rho=d.rho * SCALE))
+
+    def swap(c):  # the network P of followers 1 and 2 exchanged (rows and columns)
+        order = np.r_[6:12, 0:6, 12:18]
+        return dataclasses.replace(c, network=dataclasses.replace(
+            d, P=d.P[np.ix_(order, order)]))
+
+    return Case(tau, cert, _block_verify(block), scale, swap,
+                "as for the dense form (P = P(Z) is one of its Lyapunov matrices): at the "
+                "largest tau_M a link LMI is tight, so raising every rho_l breaks it; the "
+                "pinned follower and the others are not interchangeable in P")
 
 
 @_builder("switched")

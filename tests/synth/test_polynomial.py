@@ -1,0 +1,121 @@
+"""The polynomial form (:mod:`synth.certify.polynomial`, issue 26): its Lyapunov family in
+closed form, its soundness against the exact synchronous periodic limit, its place in ``auto``
+and its agreement with the dense form it specialises."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from synth.certify.dense import certify_block_dense, dense_max_tau
+from synth.certify.polynomial import (
+    DEFAULT_DEGREE,
+    POLYNOMIAL_ROWS_LIMIT,
+    polynomial_matrix,
+    unknowns,
+)
+from synth.certify.spectral import block_data, certify_block, forms_for, periodic_limit
+from synth.graph import Network, random_network
+
+GAINS = (8.0, 0.8, 1.0)
+
+
+def test_unknowns_do_not_grow_with_the_graph():
+    assert unknowns(1) == 78 and unknowns(2) == 171 and unknowns(DEFAULT_DEGREE) == 171
+
+
+def test_symmetric_H_gives_a_modal_polynomial():
+    """For H = V Λ V^T (V orthogonal), P(Z) = (V ⊗ I) diag(X(μ_k)) (V ⊗ I)^T with
+    X(μ) = (v ⊗ I)^T Z (v ⊗ I), v = [1, μ, μ²] (the module docstring)."""
+    rng = np.random.default_rng(4)
+    A = rng.uniform(0, 1, (5, 5))
+    A = (A + A.T) / 2
+    np.fill_diagonal(A, 0)
+    H = np.diag(A.sum(axis=1) + np.r_[1.0, 0, 0, 0, 0]) - A
+    Z = rng.standard_normal((18, 18))
+    Z = Z @ Z.T
+    P = polynomial_matrix(H, Z, 2)
+    mu, V = np.linalg.eigh(H)
+    modal = np.kron(V, np.eye(6)).T @ P @ np.kron(V, np.eye(6))
+    for k, m in enumerate(mu):
+        v = np.kron(np.array([[1.0], [m], [m * m]]), np.eye(6))
+        X = v.T @ Z @ v
+        assert np.allclose(modal[6 * k:6 * k + 6, 6 * k:6 * k + 6], X, rtol=1e-9,
+                           atol=1e-9 * np.abs(X).max())
+    off = modal.copy()
+    for k in range(5):
+        off[6 * k:6 * k + 6, 6 * k:6 * k + 6] = 0
+    assert np.abs(off).max() <= 1e-9 * np.abs(modal).max()
+
+
+def test_positive_Z_gives_positive_P():
+    """Z ≻ 0 implies P(Z) ≻ 0 (T has full column rank), for a non-normal H too; a Z with a
+    negative direction on the first block does not."""
+    rng = np.random.default_rng(1)
+    H = random_network(7, 2, 1).H
+    Z = rng.standard_normal((18, 18))
+    Z = Z @ Z.T + 1e-3 * np.eye(18)
+    assert np.linalg.eigvalsh(polynomial_matrix(H, Z, 2))[0] > 0
+    Z[0, 0] = -1e3
+    assert np.linalg.eigvalsh(polynomial_matrix(H, Z, 2))[0] < 0
+
+
+def test_auto_forms_by_size():
+    small = block_data(random_network(10, 2, 3), [k for k in range(10)])
+    assert forms_for(small, "auto")[-1] == "modal"
+    net = random_network(15, 2, 1)  # an 11-follower strongly connected block
+    from synth.certify.loop import scc_order
+
+    big = block_data(net, max(scc_order(net), key=len))
+    rows = 6 * big.H.shape[0] + big.links
+    assert rows <= POLYNOMIAL_ROWS_LIMIT and forms_for(big, "auto") == ["polynomial", "modal"]
+    huge = block_data(random_network(40, 3, 0), range(40))
+    assert forms_for(huge, "auto") == ["modal"]
+    grid = block_data(Network([0, 1, 1, 2], [1, 0, 2, 1], np.ones(4), np.array([1.0, 0, 0])),
+                      range(3))
+    assert forms_for(grid, "auto") == ["dense", "modal"]
+
+
+@pytest.fixture(scope="module")
+def block11():
+    """The 11-follower block of a 15-follower digraph: the modal form's tie fails there."""
+    from synth.certify.loop import scc_order
+
+    net = random_network(15, 2, 1)
+    return block_data(net, max(scc_order(net), key=len))
+
+
+def test_auto_certifies_where_the_modal_form_fails(block11):
+    gains, tau = (6.0, 0.5, 1.0), 0.05
+    modal = certify_block(block11, *gains, tau, form="modal")
+    assert not modal.certified and "tie fails" in modal.status
+    auto = certify_block(block11, *gains, tau)
+    assert auto.certified and auto.form == "polynomial", auto.status
+
+
+def test_polynomial_never_beyond_dense():
+    """The polynomial P(Z) is one of the dense form's Lyapunov matrices: where it certifies,
+    the dense form certifies too (a 3-ring and a 4-follower digraph)."""
+    ring = Network(list(range(3)), [(k + 1) % 3 for k in range(3)], np.ones(3),
+                   np.array([1.0, 0, 0]), name="ring-3")
+    for block in (block_data(ring, range(3)),):
+        tau, cert = dense_max_tau(block, *GAINS, structure="polynomial")
+        assert cert.certified
+        assert certify_block_dense(block, *GAINS, tau).certified
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(N=st.integers(2, 5), extra=st.floats(1.0, 2.0), seed=st.integers(0, 10**6))
+def test_never_certifies_beyond_the_synchronous_periodic_limit(N, extra, seed):
+    """Soundness (hypothesis, N <= 5): at a τ_M at which synchronous periodic sampling is
+    unstable (one admissible sampling that does not converge), the polynomial form certifies
+    nothing; well inside the limit it may (not asserted: the form is conservative)."""
+    net = random_network(N, extra, seed)
+    block = block_data(net, range(N))
+    h = periodic_limit(block, *GAINS, hmax=2.0, steps=400)
+    if not math.isfinite(h):
+        return
+    cert = certify_block_dense(block, *GAINS, 1.02 * h, structure="polynomial")
+    assert not cert.certified

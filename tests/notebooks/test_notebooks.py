@@ -202,6 +202,15 @@ CONCLUSIONS = {
         "the phase terms are needed at this tau_M": lambda r: (
             is_(r["dense certified"], True), is_(r["no phase certified"], False),
             is_(r["modal certified"], False)),
+        # section 8: P(Z) assembled in numpy from Z agrees with the certificate's P to rounding
+        # (the same sum, computed twice), P(Z) > 0 and the network LMI < 0 by hand; the
+        # largest certified tau_M is below the exact synchronous periodic limit
+        "the polynomial form certifies where the modal form fails": lambda r: (
+            is_(r["poly modal certified"], False), is_(r["poly certified"], True),
+            below(r["poly assembled"], 1e-12), below(0, r["poly P min eig"]),
+            below(r["poly LMI lambda_max / norm"], 0),
+            at_most(0.05, r["poly largest tau_M"]),
+            below(r["poly largest tau_M"], r["poly periodic limit"])),
     },
     "04-": {
         "both Theorem 29 thresholds recomputed from beta, K and lambda": lambda r: (

@@ -255,7 +255,11 @@ def solve_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: 
     ``structure="polynomial"``: ``P = P(Z)`` of :mod:`synth.certify.polynomial` (degree
     ``degree``, default :data:`synth.certify.polynomial.DEFAULT_DEGREE`), solved with CVXOPT
     (whose Schur-complement steps suit few unknowns; that module says why); the certificate
-    records the assembled ``P(Z)`` and ``Z``.
+    records the assembled ``P(Z)`` and ``Z``.  ``structure="scout"``: the same with degree 1
+    and one supply (and one link LMI) per class of links — same weight, same kind of sender
+    (itself, another follower of the block, exogenous) — about five times faster, for the
+    tuner's candidates; the certificate still holds one entry per link (each link carries its
+    class's), and is verified exactly like the others.
 
     A fresh problem per call, so the answer does not depend on what was solved before (a
     cached DPP problem with the gains, ``τ_M`` and α as parameters measured slower: 1.7 s
@@ -270,10 +274,15 @@ def solve_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: 
 
     Ahat, Bhat, Chat, W, senders = network_matrices(block, theta, lam, cbar)
     n6, L = Ahat.shape[0], W.shape[1]
-    degree = polynomial.DEFAULT_DEGREE if degree is None else int(degree)
+    degree = (1 if structure == "scout" else polynomial.DEFAULT_DEGREE) if degree is None \
+        else int(degree)
     P, Z, cons = _network_lyapunov(block, structure, degree)
-    rho, g = cp.Variable(L), cp.Variable(L)
-    b: Any = cp.Variable(L) if phase else np.zeros(L)
+    cls = link_classes(block) if structure == "scout" else list(range(L))
+    C = max(cls) + 1
+    rho_c, g_c = cp.Variable(C), cp.Variable(C)
+    rho, g = rho_c[cls], g_c[cls]
+    b_c: Any = cp.Variable(C) if phase else np.zeros(C)
+    b: Any = b_c[cls] if phase else np.zeros(L)
     G, Y = np.zeros((n6, n6)), P @ (Bhat @ W)
     for k in [k for k in range(L) if senders[k] >= 0]:  # Σ g_l C_s^T C_s, Σ b_l C_s^T e_l^T
         row = Chat[senders[k]]
@@ -290,11 +299,14 @@ def solve_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: 
         cons.append(g[exogenous] == 0)
         if phase:
             cons.append(b[exogenous] == 0)
-    Ps, Ws = _link_constraints(cons, senders, theta, lam, tau_M, alpha, rho, g, b)
+    first = [cls.index(c) for c in range(C)]  # one link LMI per class, on its first link
+    Ps, Ws = _link_constraints(cons, [senders[k] for k in first], theta, lam, tau_M, alpha,
+                               rho_c, g_c, b_c)
     if not _solved_with(cp.Problem(cp.Minimize(0), cons), structure) or Z.value is None:
         return None
     b_value = np.array(b.value) if phase else np.zeros(L)
-    polynomial_form = structure == "polynomial"
+    Ps, Ws = [Ps[c] for c in cls], [Ws[c] for c in cls]
+    polynomial_form = structure in ("polynomial", "scout")
     P_value = (polynomial.polynomial_matrix(block.H, Z.value, degree) if polynomial_form
                else np.array(P.value))
     return DenseCertificate(P_value, np.array(rho.value), np.array(g.value),
@@ -311,14 +323,26 @@ def _network_lyapunov(block, structure, degree):
 
     from . import polynomial
 
-    if structure == "polynomial":
+    if structure in ("polynomial", "scout"):
         P, Z = polynomial.polynomial_lyapunov(block.H, degree)
         return P, Z, [Z >> polynomial.Z_FLOOR * np.eye(Z.shape[0])]
     if structure == "full":
         n6 = 6 * block.H.shape[0]
         P = cp.Variable((n6, n6), symmetric=True)
         return P, P, []
-    raise InputError(f"unknown structure {structure!r} (valid: full, polynomial)")
+    raise InputError(f"unknown structure {structure!r} (valid: full, polynomial, scout)")
+
+
+def link_classes(block: BlockData) -> list[int]:
+    """A class index per link (``structure="scout"`` of :func:`solve_dense`): links with the
+    same weight and the same kind of sender (the receiver itself, another follower of the
+    block, exogenous) share one, numbered in order of first appearance."""
+    seen: dict[tuple[float, int], int] = {}
+    out = []
+    for i, s, w in block.link_list:
+        kind = -1 if s < 0 else (0 if s == i else 1)
+        out.append(seen.setdefault((round(float(w), 12), kind), len(seen)))
+    return out
 
 
 def _link_constraints(cons, senders, theta, lam, tau_M, alpha, rho, g, b):
@@ -341,7 +365,7 @@ def _link_constraints(cons, senders, theta, lam, tau_M, alpha, rho, g, b):
 
 
 def _solved_with(prob, structure):
-    """Solve (CVXOPT for the polynomial structure, Clarabel for a full P); whether optimal."""
+    """Solve (CVXOPT for the polynomial structures, Clarabel for a full P); whether optimal."""
     import warnings
 
     import cvxpy as cp
@@ -349,7 +373,7 @@ def _solved_with(prob, structure):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         try:
-            prob.solve(solver=cp.CVXOPT if structure == "polynomial" else cp.CLARABEL)
+            prob.solve(solver=cp.CLARABEL if structure == "full" else cp.CVXOPT)
         except (cp.error.SolverError, ArithmeticError, ValueError):
             return False
     return prob.status == "optimal"
@@ -363,7 +387,7 @@ def certify_block_dense(block: BlockData, theta: float, lam: float, cbar: float,
     ``P``, ``"polynomial"`` for ``P(Z)``)."""
     _gains_check(theta, lam, cbar)
     start = time.perf_counter()
-    form = "polynomial" if structure == "polynomial" else "dense"
+    form = "dense" if structure == "full" else "polynomial"
     out = BlockCertificate(False, "", tau_M, alpha, None, form=form)
     network = solve_dense(block, theta, lam, cbar, tau_M, alpha, phase, structure)
     if network is None:

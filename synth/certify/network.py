@@ -80,8 +80,10 @@ DENSE_BYTES_LIMIT = 2 * 10**9
 #: the per-follower structure fails (on cyclic blocks it is often infeasible even for the
 #: continuous-time loop, see :mod:`synth.certify.spectral`).  One solve with a full matrix took
 #: 6-17 s for 48 states and 39 s for 70 (Clarabel factors the dense PSD block of its KKT
-#: system); the 10-follower random digraphs of the scaling benchmark have blocks of up to 88 states.
-FULL_LIMIT = 120
+#: system); a 10-follower strongly connected block (about 80 states) ran more than 4 minutes
+#: and reached 8 GB (issue 26), so the retry stops at 72 states (the spectral forms, which
+#: ``auto`` falls back to, take such blocks in seconds).
+FULL_LIMIT = 72
 
 
 def _signature(system):
@@ -232,6 +234,9 @@ class _Block:
     method: str
     system: SampledDataSystem | None = None   # monolithic methods
     data: BlockData | None = None              # spectral
+    #: The spectral forms tried (:func:`synth.certify.spectral.forms_for`): ``auto``, or
+    #: ``cheap`` (the modal form first) for the tuner's candidates.
+    form: str = "auto"
 
     def signature(self):
         if self.method == "spectral":
@@ -285,7 +290,8 @@ def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0, progress=No
     from .spectral import certify_block
 
     if block.method == "spectral":
-        c = certify_block(block.data, theta, lam, cbar, tau_M, alpha, progress=progress)
+        c = certify_block(block.data, theta, lam, cbar, tau_M, alpha, progress=progress,
+                          form=block.form)
         extra = {"structure": c.form, "kappa": _finite(c.kappa),
                  "checked": {k: _finite(v) for k, v in c.checks.items()
                              if k not in ("failed", "outcome")}}
@@ -301,7 +307,7 @@ def _certify_block(block, theta, lam, cbar, tau_M, tau_m, alpha=0.0, progress=No
     if not cert.certified and block.data is not None:
         # auto's fallback: a spectral form of the same block (its certificate holds for every
         # interval up to tau_M, so for every tau_m too)
-        fallback = _Block(block.name, "spectral", data=block.data)
+        fallback = _Block(block.name, "spectral", data=block.data, form=block.form)
         found = _certify_block(fallback, theta, lam, cbar, tau_M, tau_m, alpha, progress)
         if found[0]:
             block.method, block.system = "spectral", None
@@ -325,7 +331,7 @@ def _block_rate(block, theta, lam, cbar, tau_M, tau_m, rel_tol=2e-2, lower=None,
 
     if block.method == "spectral":
         return block_decay_rate(block.data, theta, lam, cbar, tau_M, rel_tol, lower,
-                                progress)[0]
+                                progress, form=block.form)[0]
     return decay_rate(block.system, tau_M, tau_m, block.method, rel_tol=rel_tol, lower=lower,
                       progress=progress)[0]
 

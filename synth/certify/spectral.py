@@ -366,8 +366,11 @@ def _distinct_modes(mu):
 DENSE_NETWORK_LIMIT = 8
 
 
-#: The forms of a block's certificate (``form=``): ``auto`` tries :func:`forms_for` in order.
-FORMS = ("auto", "dense", "polynomial", "modal")
+#: The forms of a block's certificate (``form=``): ``auto`` tries :func:`forms_for` in order;
+#: ``cheap`` tries the same forms, the modal one (milliseconds) first: the tuner's order.
+FORMS = ("auto", "cheap", "dense", "polynomial", "scout", "modal")
+#: The structure of :func:`synth.certify.dense.solve_dense` behind each LMI form.
+_STRUCTURE = {"dense": "full", "polynomial": "polynomial", "scout": "scout"}
 
 
 def forms_for(block: BlockData, form: str = "auto") -> list[str]:
@@ -379,13 +382,18 @@ def forms_for(block: BlockData, form: str = "auto") -> list[str]:
     has at most :data:`synth.certify.polynomial.POLYNOMIAL_ROWS_LIMIT` rows, then the modal
     form (any size; milliseconds per solve, but it pays κ) as the fallback when the first
     fails.  A symmetric H (an undirected graph: κ = 1, the modal form's only loss is its
-    tie) takes the modal form first and the polynomial one as its fallback.  Any other
-    ``form``: that one only.
+    tie) takes the modal form first and the polynomial one as its fallback.  ``cheap``: the
+    same forms with the modal one first (what :func:`synth.certify.tune.tune` asks of its
+    candidates; the winner is certified again with ``auto``).  Any other ``form``: that one
+    only.
     """
     from .polynomial import POLYNOMIAL_ROWS_LIMIT
 
     if form not in FORMS:
         raise InputError(f"unknown form {form!r} (valid: {', '.join(FORMS)})")
+    if form == "cheap":  # the polynomial form as its faster scout (a subfamily: sound)
+        return ["modal"] + [{"polynomial": "scout"}.get(f, f)
+                            for f in forms_for(block, "auto") if f != "modal"]
     if form != "auto":
         return [form]
     n = block.H.shape[0]
@@ -430,9 +438,9 @@ def certify_block(block: BlockData, theta: float, lam: float, cbar: float, tau_M
 
 def _certify_form(block, theta, lam, cbar, tau_M, alpha, link, progress, form):
     """:func:`certify_block` with one form."""
-    if form in ("dense", "polynomial"):
+    if form in _STRUCTURE:
         return certify_block_dense(block, theta, lam, cbar, tau_M, alpha,
-                                   structure="full" if form == "dense" else "polynomial")
+                                   structure=_STRUCTURE[form])
     _gains_check(theta, lam, cbar)
     start = time.perf_counter()
     link = link if link is not None else certify_link(theta, lam, tau_M, alpha)
@@ -628,7 +636,7 @@ def block_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha
             found = _modal_max_tau(block, theta, lam, cbar, alpha, rel_tol, progress, start)
         else:
             found = dense_max_tau(block, theta, lam, cbar, alpha, progress=progress,
-                                  structure="full" if chosen == "dense" else "polynomial")
+                                  structure=_STRUCTURE[chosen])
         found = _not_below(found, start, block, theta, lam, cbar, alpha, chosen)
         if found[0] is not None:  # the first form that certifies (the others: fallbacks)
             return found
@@ -677,7 +685,7 @@ def block_decay_rate(block: BlockData, theta: float, lam: float, cbar: float, ta
             found = _modal_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress)
         else:
             found = dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress,
-                                     structure="full" if chosen == "dense" else "polynomial")
+                                     structure=_STRUCTURE[chosen])
         if found[0] is not None:  # the first form that certifies (the others: fallbacks)
             return found
     return best

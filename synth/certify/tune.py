@@ -117,7 +117,7 @@ def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
     """The certified rate of a candidate if it beats ``best`` by :data:`IMPROVEMENT`, else
     ``None`` (it may still be certified), or ``-1.0`` when it is not even stable-certified
     (only decided when ``best < 0``)."""
-    blocks = _blocks(network, theta, lam, cbar, method)[0]
+    blocks = _cheap(_blocks(network, theta, lam, cbar, method)[0])
     unique, _ = _distinct(blocks)
     if best >= 0:
         target = best * (1 + IMPROVEMENT) if best > 0 else 1e-6
@@ -135,10 +135,19 @@ def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
 
 
 
+def _cheap(blocks):
+    """The candidate's blocks with the spectral forms tried cheapest first (``form="cheap"``:
+    the modal form, milliseconds, before the dense or polynomial one, seconds): a candidate's
+    score is a certified rate either way, and the winner is certified again with ``auto``."""
+    for blk in blocks:
+        blk.form = "cheap"
+    return blocks
+
+
 def _certifies(network, theta, lam, cbar, tau_M, tau_m, method):
     """Whether every distinct block of the loop is certified at rate 0 (the first block that
     fails ends the question)."""
-    blocks = _blocks(network, theta, lam, cbar, method)[0]
+    blocks = _cheap(_blocks(network, theta, lam, cbar, method)[0])
     unique, _ = _distinct(blocks)
     return all(_certify_block(blk, theta, lam, cbar, tau_M, tau_m, 0.0)[0] for blk in unique)
 

@@ -119,3 +119,19 @@ def test_never_certifies_beyond_the_synchronous_periodic_limit(N, extra, seed):
         return
     cert = certify_block_dense(block, *GAINS, 1.02 * h, structure="polynomial")
     assert not cert.certified
+
+
+def test_scout_is_a_verified_polynomial_certificate(block11):
+    """The tuner's scout (degree 1, one supply per link class) certifies the 11-follower block;
+    its certificate holds one entry per link and passes the same verification."""
+    from synth.certify.dense import link_classes
+    from synth.certify.spectral import verify_block
+
+    classes = link_classes(block11)
+    assert len(classes) == block11.links and max(classes) + 1 < block11.links
+    cert = certify_block(block11, 6.0, 0.5, 1.0, 0.05, form="scout")
+    assert cert.certified and cert.form == "polynomial" and cert.network.degree == 1
+    assert cert.network.rho.shape == (block11.links,)
+    ok, checks = verify_block(block11, 6.0, 0.5, 1.0, cert)
+    assert ok and checks["links"] == block11.links
+    assert forms_for(block11, "cheap") == ["modal", "scout"]

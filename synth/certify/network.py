@@ -360,7 +360,8 @@ def certify_network(network: Network, theta: float, lam: float, cbar: float, tau
                     max_tau: bool = False, delta0: float | None = None,
                     structure: str = "agent", decompose: bool = True,
                     progress: Progress | None = None,
-                    formation: FormationSpec | None = None) -> NetworkCertificate:
+                    formation: FormationSpec | None = None,
+                    spectral_form: str = "auto") -> NetworkCertificate:
     """Certify the consensus loop of ``network`` with gains (θ, λ, c̄) for intervals <= τ_M.
 
     Parameters
@@ -389,6 +390,11 @@ def certify_network(network: Network, theta: float, lam: float, cbar: float, tau
         Split along strongly connected components when the loop is block-triangular.
     progress : synth.progress.Progress, optional
         Advanced once per LMI solved; its status shows the block and the bisection bracket.
+    spectral_form : {"auto", "cheap"}
+        The forms a spectral block tries (:func:`synth.certify.spectral.forms_for`): ``auto``
+        (the tightest the size allows first), or ``cheap`` (the modal form first, the
+        polynomial form as its degree-1 scout), what :func:`synth.certify.tune.tune` scores
+        its candidates and certifies its winner with.
 
     Returns
     -------
@@ -400,6 +406,8 @@ def certify_network(network: Network, theta: float, lam: float, cbar: float, tau
     check_size(network, method, decompose)
     start = time.perf_counter()
     blocks, decomposed = _blocks(network, theta, lam, cbar, method, structure, decompose)
+    for blk in blocks:
+        blk.form = spectral_form
     unique, index = _distinct(blocks)
     _check_looped(unique)
     done = _certify_distinct(unique, theta, lam, cbar, tau_M, tau_m, progress)

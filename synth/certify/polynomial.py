@@ -50,6 +50,16 @@ synchronous periodic limit, per solve with CVXOPT): the 8-follower block of
 30 s; modal: not certified), a 20-follower block (62 links) 0.47 × in 17 s.  Degree 1 loses
 about 0.05 of the ratio; a shared supply per link class halves the time and loses as much.
 
+Routes measured and not kept (same blocks, same gains).  *Per-agent blocks*
+(``P = blkdiag(P_i)``, the functional ``Σ_i d_i V_i`` of the issue, with the graph's sparsity):
+infeasible at every ``τ_M`` on both cyclic blocks of ``random_network(10, 2, 0 | 3)`` at
+(8, 0.8, 1) — as the monolithic per-follower structure is (:mod:`synth.certify.spectral`).  With
+``P = D ⊗ P_0`` and ``P_0 B ∝ K^T`` the continuous-time condition reduces to
+``c̄ σ > 1/2``, ``σ = λ_min(D^{-1/2}(DH + H^T D)D^{-1/2})``: the thesis's ``c̄ >= c̄_min`` in
+another guise, far from ``c̄ = 1`` on these graphs.  *Degree 0* (``P = I ⊗ Z`` or ``D ⊗ Z``):
+infeasible likewise.  *D-scaled powers* (``T^T (D ⊗ Z) T`` with ``D = diag(H^{-T}1 / H^{-1}1)``):
+never better than ``D = I``, and 0.20 against 0.30 of the periodic limit on the 11-follower block.
+
 Why CVXOPT.  Clarabel factors a dense block of the size of each semidefinite cone's vector
 (``m(m+1)/2`` for an ``m``-row LMI) in every iteration, about ``m⁶`` operations, whatever the
 number of unknowns; CVXOPT's semidefinite solver forms the Schur complement in the unknowns

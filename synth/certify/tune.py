@@ -23,7 +23,9 @@ conditions).  A candidate that passes is first asked only whether it beats the b
 (one LMI per block at ``α = (1 + IMPROVEMENT) · best``; the first block that fails ends the
 question); only a candidate that beats it is scored by a bisection (to 10 %) started from the
 best rate.  The winner is certified again, from scratch, by
-:func:`synth.certify.network.certify_network`.
+:func:`synth.certify.network.certify_network`, with the forms its candidates were scored with
+(``spectral_form="cheap"``: the modal form first, the polynomial form's degree-1 scout next;
+``synth certify`` on the tuned gains may certify more with ``auto``).
 
 """
 
@@ -399,7 +401,7 @@ def tune(network: Network, tau_M: float, tau_m: float = 0.0, method: str = "wirt
     if progress is not None:
         progress.describe("tune: certifying the winner again")
     cert = certify_network(network, theta, lam, cbar, tau_M, tau_m, method, decay=True,
-                           max_tau=max_tau, progress=progress)
+                           max_tau=max_tau, progress=progress, spectral_form="cheap")
     if not cert.certified:  # cannot happen unless the solver is not deterministic
         raise CertificateError("tune: the best candidate failed its final certification")
     return TuneResult({"theta": theta, "lambda": lam, "cbar": cbar},

@@ -135,3 +135,36 @@ def test_scout_is_a_verified_polynomial_certificate(block11):
     ok, checks = verify_block(block11, 6.0, 0.5, 1.0, cert)
     assert ok and checks["links"] == block11.links
     assert forms_for(block11, "cheap") == ["modal", "scout"]
+
+
+@settings(max_examples=6, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(N=st.integers(2, 4), extra=st.floats(1.0, 2.0), seed=st.integers(0, 10**6),
+       phases=st.integers(0, 10**6))
+def test_never_certifies_a_destabilising_per_link_phase_pattern(N, extra, seed, phases):
+    """Soundness against per-link periodic sampling with phases (hypothesis, N <= 4): every
+    link samples with one period h at its own random phase (an admissible schedule for any
+    τ_M > h); the exact monodromy of the whole loop (:func:`synth.certify.attack.growth_rate`)
+    finds the first h on a grid at which it grows, and at 1.01 h neither ``auto`` on the
+    network (every block, every form it tries) nor the polynomial form on the whole loop
+    certifies.  Grid: h = (k/16) · 2/θ, k = 1..64 (the loops here destabilise below 4/θ)."""
+    from synth.attack import Pattern, growth_rate
+    from synth.certify.loop import consensus_loop
+    from synth.certify.network import certify_network
+
+    net = random_network(N, extra, seed)
+    system = consensus_loop(net, *GAINS, structure="full")
+    rng = np.random.default_rng(phases)
+    offsets = rng.uniform(0, 1, system.L)
+    h_unstable = None
+    for k in range(1, 65):
+        h = k / 16 * 2 / GAINS[0]
+        pattern = Pattern(h, [np.array([o * h]) for o in offsets], "phases")
+        if growth_rate(system, pattern) > 0:
+            h_unstable = h
+            break
+    if h_unstable is None:
+        return
+    tau = 1.01 * h_unstable
+    assert not certify_network(net, *GAINS, tau, 0.0, "auto").certified
+    assert not certify_block_dense(block_data(net, range(N)), *GAINS, tau,
+                                   structure="polynomial").certified

@@ -432,6 +432,21 @@ def _one_graph(spec):
     return network, graphs
 
 
+def _spectral_lines(c):
+    """One line per distinct spectral block: its size and the form that decided it
+    (``dense``, ``polynomial`` or ``modal``; :func:`synth.certify.spectral.forms_for`)."""
+    lines = []
+    for k, row in enumerate(c.components):
+        if row.get("method") != "spectral" or row.get("same_as", k) != k:
+            continue
+        kappa = row.get("kappa")
+        lines.append(f"  {row['name']}: spectral, {row.get('structure')} form "
+                     f"({row.get('followers')} followers, {row.get('clocks')} links"
+                     + (f", kappa {kappa:.3g}" if row.get("structure") == "modal"
+                        and kappa is not None else "") + f"): {row['status']}")
+    return lines
+
+
 def _format_certificate(c, sampling):
     g = c.gains
     lines = [f"synth certify: theta = {g['theta']:g}, lambda = {g['lambda']:g}, cbar = "
@@ -444,6 +459,7 @@ def _format_certificate(c, sampling):
                 else "strongly connected components")
         lines.append(f"  the loop is block-triangular: {len(c.components)} blocks ({what}) "
                      "certified separately")
+    lines += _spectral_lines(c)
     if c.decay_rate is not None:
         lines.append(f"  certified decay rate: {c.decay_rate:.4g} 1/s")
     if c.tau_M_max is not None:

@@ -427,13 +427,19 @@ def certify_block(block: BlockData, theta: float, lam: float, cbar: float, tau_M
         network and the links, for blocks of at most :data:`DENSE_NETWORK_LIMIT` followers
         with ``auto``; ``link`` is then unused).
     """
-    first = None
+    first, later = None, []
     for chosen in forms_for(block, form):
         cert = _certify_form(block, theta, lam, cbar, tau_M, alpha, link, progress, chosen)
         if cert.certified:
             return cert
-        first = first or cert
-    return cast(BlockCertificate, first)
+        if first is None:
+            first = cert
+        else:  # a fallback that failed too: its reason joins the first form's
+            later.append(f"{chosen} form: {cert.status.removeprefix('not certified: ')}")
+    out = cast(BlockCertificate, first)
+    if later:
+        out.status = f"{out.status} (fallback {'; '.join(later)})"
+    return out
 
 
 def _certify_form(block, theta, lam, cbar, tau_M, alpha, link, progress, form):

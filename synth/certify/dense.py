@@ -65,6 +65,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..cache import LRUCache
 from ..exceptions import InputError
 from .checks import negative_definite, positive_definite
 from .split import (
@@ -379,12 +380,29 @@ def _solved_with(prob, structure):
     return prob.status == "optimal"
 
 
+#: Block certificates by content (the block's signature, gains, τ_M, α and options): the
+#: searches ask the same question again (the tuner's "does it beat the best rate" solve is the
+#: first step of its rate bisection; a largest-τ_M search re-certifies its start).  Every solve
+#: is fresh (:func:`solve_dense` builds a new problem), so a cached answer is the one a new
+#: solve would give (:mod:`synth.cache`).
+_CERTIFICATES: LRUCache[BlockCertificate] = LRUCache(64)
+
+
 def certify_block_dense(block: BlockData, theta: float, lam: float, cbar: float, tau_M: float,
                         alpha: float = 0.0, phase: bool = True, structure: str = "full"
                         ) -> BlockCertificate:
     """Certify a block with conditions 1–3 (no eigendecomposition); ``phase`` and
     ``structure`` as in :func:`solve_dense` (the record's ``form`` is ``"dense"`` for a full
-    ``P``, ``"polynomial"`` for ``P(Z)``)."""
+    ``P``, ``"polynomial"`` for ``P(Z)``).  Answers are cached by content
+    (:data:`_CERTIFICATES`)."""
+    key = (block.signature(), float(theta), float(lam), float(cbar), float(tau_M),
+           float(alpha), bool(phase), structure)
+    return _CERTIFICATES.get(key, lambda: _certify_block_dense(
+        block, theta, lam, cbar, tau_M, alpha, phase, structure))
+
+
+def _certify_block_dense(block, theta, lam, cbar, tau_M, alpha, phase, structure):
+    """:func:`certify_block_dense` without the cache."""
     _gains_check(theta, lam, cbar)
     start = time.perf_counter()
     form = "dense" if structure == "full" else "polynomial"

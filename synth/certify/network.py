@@ -341,7 +341,7 @@ def _block_max_tau(block, theta, lam, cbar, tau_M, tau_m, certified, progress=No
 
     if block.method == "spectral":
         return block_max_tau(block.data, theta, lam, cbar, progress=progress,
-                             start=tau_M if certified else None)[0]
+                             start=tau_M if certified else None, form=block.form)[0]
     return max_tau_M(block.system, tau_m, block.method, rel_tol=5e-3,
                      start=tau_M if certified else None, progress=progress)[0]
 
@@ -361,7 +361,8 @@ def certify_network(network: Network, theta: float, lam: float, cbar: float, tau
                     structure: str = "agent", decompose: bool = True,
                     progress: Progress | None = None,
                     formation: FormationSpec | None = None,
-                    spectral_form: str = "auto") -> NetworkCertificate:
+                    spectral_form: str = "auto",
+                    decay_lower: float | None = None) -> NetworkCertificate:
     """Certify the consensus loop of ``network`` with gains (θ, λ, c̄) for intervals <= τ_M.
 
     Parameters
@@ -395,6 +396,10 @@ def certify_network(network: Network, theta: float, lam: float, cbar: float, tau
         (the tightest the size allows first), or ``cheap`` (the modal form first, the
         polynomial form as its degree-1 scout), what :func:`synth.certify.tune.tune` scores
         its candidates and certifies its winner with.
+    decay_lower : float, optional
+        A decay rate the blocks are expected to reach (the tuner's score of the winner): each
+        block's rate search starts from it, and a form that stays below it hands over to the
+        next (:func:`synth.certify.spectral.block_decay_rate`).
 
     Returns
     -------
@@ -429,7 +434,7 @@ def certify_network(network: Network, theta: float, lam: float, cbar: float, tau
                                       "decompose": decompose})
     gains = (theta, lam, cbar)
     if decay and certified:
-        _add_decay_rates(out, unique, index, gains, tau_M, tau_m, progress)
+        _add_decay_rates(out, unique, index, gains, tau_M, tau_m, progress, decay_lower)
     if max_tau:
         _add_max_tau(out, unique, index, done, gains, tau_M, tau_m, progress)
     if formation is not None:  # the same loop (synth.formation): the same certificate
@@ -475,13 +480,17 @@ def _component_rows(blocks, unique, index, done):
     return results
 
 
-def _add_decay_rates(out, unique, index, gains, tau_M, tau_m, progress):
-    """Every distinct block's certified decay rate (bisection); the loop's is the smallest."""
+def _add_decay_rates(out, unique, index, gains, tau_M, tau_m, progress, lower=None):
+    """Every distinct block's certified decay rate (bisection, from ``lower`` when given); the
+    loop's is the smallest."""
     rates = []
     for k, blk in enumerate(unique):
         if progress is not None:
             progress.describe(f"decay rate, block {k + 1}/{len(unique)}")
-        rate = _block_rate(blk, *gains, tau_M, tau_m, progress=progress)
+        # the floor serves the spectral forms' hand-over; a monolithic block's search is
+        # the one it always was (the same bisection points, the same figures)
+        floor = lower if lower and blk.method == "spectral" else None
+        rate = _block_rate(blk, *gains, tau_M, tau_m, progress=progress, lower=floor)
         rates.append(rate if rate is not None else 0.0)
     for r, u in zip(out.components, index):
         r["decay_rate"] = rates[u]

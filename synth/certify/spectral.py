@@ -644,8 +644,10 @@ def block_max_tau(block: BlockData, theta: float, lam: float, cbar: float, alpha
             found = dense_max_tau(block, theta, lam, cbar, alpha, progress=progress,
                                   structure=_STRUCTURE[chosen])
         found = _not_below(found, start, block, theta, lam, cbar, alpha, chosen)
-        if found[0] is not None:  # the first form that certifies (the others: fallbacks)
-            return found
+        if found[0] is not None and (start is None or found[0] >= start):
+            return found  # the first form that reaches the known certified τ_M
+        if found[0] is not None and (best[0] is None or found[0] > best[0]):
+            best = found
     return best
 
 
@@ -692,8 +694,10 @@ def block_decay_rate(block: BlockData, theta: float, lam: float, cbar: float, ta
         else:
             found = dense_decay_rate(block, theta, lam, cbar, tau_M, rel_tol, lower, progress,
                                      structure=_STRUCTURE[chosen])
-        if found[0] is not None:  # the first form that certifies (the others: fallbacks)
-            return found
+        if found[0] is not None and (lower is None or found[0] >= lower):
+            return found  # the first form that reaches the rate asked about
+        if found[0] is not None and (best[0] is None or found[0] > best[0]):
+            best = found
     return best
 
 

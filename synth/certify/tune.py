@@ -401,7 +401,8 @@ def tune(network: Network, tau_M: float, tau_m: float = 0.0, method: str = "wirt
     if progress is not None:
         progress.describe("tune: certifying the winner again")
     cert = certify_network(network, theta, lam, cbar, tau_M, tau_m, method, decay=True,
-                           max_tau=max_tau, progress=progress, spectral_form="cheap")
+                           max_tau=max_tau, progress=progress, spectral_form="cheap",
+                           decay_lower=best / (1 + IMPROVEMENT) if best > 0 else None)
     if not cert.certified:  # cannot happen unless the solver is not deterministic
         raise CertificateError("tune: the best candidate failed its final certification")
     return TuneResult({"theta": theta, "lambda": lam, "cbar": cbar},

@@ -251,8 +251,11 @@ class _Block:
         return {"states": int(self.system.n), "clocks": int(self.system.L)}
 
 
-def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True):
+def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True,
+            form="auto"):
     """The loop's blocks, in dependency order, each with its method; and ``decomposed``.
+
+    ``form``: the spectral forms every block tries (:attr:`_Block.form`).
 
     ``auto``: when the whole loop has at most :data:`DENSE_LOOP_LIMIT` states it is built and
     split, and each block with at most :data:`AUTO_BLOCK_LIMIT` states goes to the tight
@@ -266,7 +269,7 @@ def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True
     names = [f"agents {', '.join(str(a + 1) for a in g)}" if len(g) <= 8 else
              f"{len(g)} agents ({g[0] + 1}, ..., {g[-1] + 1})" for g in order]
     if method == "spectral" or (method == "auto" and n > DENSE_LOOP_LIMIT):
-        blocks = [_Block(name, "spectral", data=block_data(network, g))
+        blocks = [_Block(name, "spectral", data=block_data(network, g), form=form)
                   for name, g in zip(names, order)]
         return blocks, len(blocks) > 1
     system, comps, decomposed = _pieces(network, theta, lam, cbar, structure, decompose)
@@ -277,9 +280,9 @@ def _blocks(network, theta, lam, cbar, method, structure="agent", decompose=True
         if method == "auto":
             if comp.n <= AUTO_BLOCK_LIMIT:  # the spectral forms are its fallback
                 blocks.append(_Block(name, "wirtinger", system=comp,
-                                     data=block_data(network, g)))
+                                     data=block_data(network, g), form=form))
             else:
-                blocks.append(_Block(name, "spectral", data=block_data(network, g)))
+                blocks.append(_Block(name, "spectral", data=block_data(network, g), form=form))
         else:
             blocks.append(_Block(name, method, system=comp))
     return blocks, decomposed
@@ -410,9 +413,8 @@ def certify_network(network: Network, theta: float, lam: float, cbar: float, tau
                          f"{', '.join(NETWORK_METHODS)})")
     check_size(network, method, decompose)
     start = time.perf_counter()
-    blocks, decomposed = _blocks(network, theta, lam, cbar, method, structure, decompose)
-    for blk in blocks:
-        blk.form = spectral_form
+    blocks, decomposed = _blocks(network, theta, lam, cbar, method, structure, decompose,
+                                 spectral_form)
     unique, index = _distinct(blocks)
     _check_looped(unique)
     done = _certify_distinct(unique, theta, lam, cbar, tau_M, tau_m, progress)

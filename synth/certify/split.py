@@ -452,14 +452,6 @@ def distinct_eigenvalues(H: NDArray[np.float64]) -> NDArray[np.complex128]:
     return _EIGEN_CACHE.get(key, lambda: np.unique(np.round(np.linalg.eigvals(H), 12)))
 
 
-def _synchronous_flows(block, theta, lam, cbar):
-    """The flow matrices of the synchronous reduction of :func:`periodic_limit`: the 3-state
-    link observer ``(ε, z)`` and one 5-state mode ``(e, η, ẑ)`` per distinct eigenvalue of the
-    block's H; the last state of each is the one reset at the sampling instants."""
-    stack = _mode_flow_stack(distinct_eigenvalues(block.H), theta, lam, cbar)
-    return [_link_flow(theta)] + list(stack)
-
-
 @dataclass(frozen=True)
 class ModeScreen:
     """The exact synchronous screen of a block (:func:`mode_screen`).
@@ -487,12 +479,15 @@ class ModeScreen:
 
 def mode_screen(block: BlockData, theta: float, lam: float, cbar: float,
                 periods: Iterable[float]) -> ModeScreen:
-    """:func:`synchronous_screen` with the blocking mode named, vectorised over the modes.
+    """The synchronous reduction's exact tests, with the blocking mode named: what
+    :func:`continuous_abscissa`, :func:`first_unstable_period` and :func:`synchronous_screen`
+    report.
 
-    The same reduction (one 5-state mode per distinct eigenvalue μ of H and the link
-    observer), the same exact tests: the continuous-time abscissa from each mode with its reset
-    state removed, and per period ``h`` (in the order given) the spectral radius of
-    ``e^{M h}`` without the reset state.  The eigenvalues of H are computed once per block
+    The reduction of :func:`periodic_limit` (one 5-state mode per distinct eigenvalue μ of H,
+    :func:`_mode_flow_stack`, and the 3-state link observer); the continuous-time abscissa
+    from each with its reset state removed, and per period ``h`` (in the order given) the
+    spectral radius of ``e^{M h}`` without the reset state (a map that overflows counts as
+    unstable).  The eigenvalues of H are computed once per block
     (:func:`distinct_eigenvalues`) and the matrix exponentials of all modes at once.
     """
     from scipy.linalg import expm
@@ -533,11 +528,7 @@ def continuous_abscissa(block: BlockData, theta: float, lam: float, cbar: float)
     continuous measurement (``τ_M -> 0``: ``ẑ ≡ 0``), from the modes of :func:`periodic_limit`
     with their reset state removed.  Negative exactly when continuous-time consensus holds;
     :func:`synth.certify.tune.tune` uses it to move towards stabilising gains."""
-    return _abscissa(_synchronous_flows(block, theta, lam, cbar))
-
-
-def _abscissa(flows):
-    return float(max(np.linalg.eigvals(M[:-1, :-1]).real.max() for M in flows))
+    return mode_screen(block, theta, lam, cbar, ()).abscissa
 
 
 def periodic_limit(block: BlockData, theta: float, lam: float, cbar: float, hmax: float = 2.0,
@@ -565,23 +556,12 @@ def first_unstable_period(block: BlockData, theta: float, lam: float, cbar: floa
     the block's links is unstable (the monodromy of :func:`periodic_limit`'s reduction has an
     eigenvalue of modulus >= 1); ``inf`` if none.  Each answer is exact for its period, so an
     unstable period in ``(τ_m, τ_M]`` proves that no certificate can hold at ``τ_M``."""
-    return _first_unstable(_synchronous_flows(block, theta, lam, cbar), periods)
+    return mode_screen(block, theta, lam, cbar, periods).limit
 
 
 def synchronous_screen(block: BlockData, theta: float, lam: float, cbar: float,
                        periods: Iterable[float]) -> tuple[float, float]:
     """``(continuous_abscissa, first_unstable_period)`` of the block from one synchronous
-    reduction (one eigendecomposition of H instead of two)."""
-    flows = _synchronous_flows(block, theta, lam, cbar)
-    return _abscissa(flows), _first_unstable(flows, periods)
-
-
-def _first_unstable(flows, periods):
-    from scipy.linalg import expm
-
-    for h in periods:
-        for M in flows:
-            n = M.shape[0] - 1  # the last state is the reset one
-            if np.max(np.abs(np.linalg.eigvals(expm(M * h)[:n, :n]))) >= 1:
-                return float(h)
-    return math.inf
+    reduction (:func:`mode_screen` without the modes' names)."""
+    r = mode_screen(block, theta, lam, cbar, periods)
+    return r.abscissa, r.limit

@@ -119,7 +119,7 @@ def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
     """The certified rate of a candidate if it beats ``best`` by :data:`IMPROVEMENT`, else
     ``None`` (it may still be certified), or ``-1.0`` when it is not even stable-certified
     (only decided when ``best < 0``)."""
-    blocks = _cheap(_blocks(network, theta, lam, cbar, method)[0])
+    blocks = _blocks(network, theta, lam, cbar, method, form="cheap")[0]
     unique, _ = _distinct(blocks)
     if best >= 0:
         target = best * (1 + IMPROVEMENT) if best > 0 else 1e-6
@@ -137,19 +137,10 @@ def _beats(network, theta, lam, cbar, tau_M, tau_m, method, best):
 
 
 
-def _cheap(blocks):
-    """The candidate's blocks with the spectral forms tried cheapest first (``form="cheap"``:
-    the modal form, milliseconds, before the dense or polynomial one, seconds): a candidate's
-    score is a certified rate either way, and the winner is certified again with ``auto``."""
-    for blk in blocks:
-        blk.form = "cheap"
-    return blocks
-
-
 def _certifies(network, theta, lam, cbar, tau_M, tau_m, method):
     """Whether every distinct block of the loop is certified at rate 0 (the first block that
     fails ends the question)."""
-    blocks = _cheap(_blocks(network, theta, lam, cbar, method)[0])
+    blocks = _blocks(network, theta, lam, cbar, method, form="cheap")[0]
     unique, _ = _distinct(blocks)
     return all(_certify_block(blk, theta, lam, cbar, tau_M, tau_m, 0.0)[0] for blk in unique)
 
@@ -190,14 +181,8 @@ def screen(network: Network, theta: float, lam: float, cbar: float, tau_M: float
     ``tau_m < limit <= tau_M`` proves that no method can certify the gains at ``τ_M``, and a
     continuous-time loop that is not Hurwitz (``abscissa >= 0``) cannot be certified at any.
     """
-    from .split import block_data, synchronous_screen
-
-    periods = [f * tau_M for f in SCREEN_PERIODS]
-    abscissa, limit = -math.inf, math.inf
-    for nodes in scc_order(network):
-        a, h = synchronous_screen(block_data(network, nodes), theta, lam, cbar, periods)
-        abscissa, limit = max(abscissa, a), min(limit, h)
-    return abscissa, limit
+    r = screen_modes(network, theta, lam, cbar, tau_M, [f * tau_M for f in SCREEN_PERIODS])
+    return r.abscissa, r.limit
 
 
 def _screened_out(abscissa, limit, tau_M, tau_m):
@@ -257,7 +242,7 @@ def infeasibility_reason(screens: Sequence[ModeScreen], tau_M: float, tau_m: flo
                 f"{GRID_LAMBDA_RATIO[0]:g} to {GRID_LAMBDA_RATIO[-1]:g}): "
                 f"{_mode_name(_most_common([r.abscissa_mode for r in unstable]))} blocks it")
     sampled = [r for r in screens if r.abscissa < 0]
-    if all(tau_m < r.limit <= tau_M for r in sampled):
+    if all(_screened_out(r.abscissa, r.limit, tau_M, tau_m) for r in sampled):
         return (f"synchronous periodic sampling at a period up to tau_M = {tau_M:g} s is "
                 f"unstable for every triple of the grid whose continuous-time loop is stable "
                 f"({len(sampled)} of {len(screens)}): "

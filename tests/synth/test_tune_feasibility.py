@@ -29,17 +29,28 @@ def ring(N):
                    name=f"ring-{N}")
 
 
-def test_mode_screen_agrees_with_the_synchronous_screen():
-    """The vectorised screen gives the same abscissa (to rounding) and the same first unstable
-    period as the per-mode one, on a cyclic block and for stable and unstable triples."""
-    net = random_network(15, 3, 1)
-    blk = block_data(net, range(15))
-    periods = [f * 0.05 for f in (0.25, 0.5, 1, 2, 4, 8)]
-    for gains in ((8, 0.8, 1), (6, 0.5, 1), (20, 0.1, 3), (2, 0.01, 0.1)):
-        a, h = synchronous_screen(blk, *gains, periods)
+def test_mode_screen_agrees_with_the_whole_loop():
+    """The vectorised modal screen against an independent computation on the whole loop
+    (2N + 2L states, not the modal reduction): its abscissa is the largest real part of the
+    continuous-time loop's eigenvalues (to 1e-9 relative: well-separated eigenvalues of
+    condition below 1e3 on this 6-follower loop, rounding ~1e-13), and its first unstable
+    period on a grid is the first at which the synchronous monodromy of the whole loop grows
+    (an exact decision at each period unless a radius sits within rounding of 1)."""
+    from synth.attack import Pattern, growth_rate
+    from synth.certify.loop import consensus_loop
+
+    net = random_network(6, 2, 1)
+    blk = block_data(net, range(6))
+    periods = [k * 0.01 for k in range(1, 41)]
+    for gains in ((8, 0.8, 1), (6, 0.5, 1), (20, 0.1, 3)):
         r = mode_screen(blk, *gains, periods)
-        assert r.abscissa == pytest.approx(a, rel=1e-9, abs=1e-12)
-        assert r.limit == h
+        system = consensus_loop(net, *gains, structure="full")
+        whole = np.linalg.eigvals(system.A).real.max()
+        assert r.abscissa == pytest.approx(whole, rel=1e-9)
+        first = next((h for h in periods if growth_rate(
+            system, Pattern(h, [np.array([0.0])] * system.L, "synchronous")) >= 0), math.inf)
+        assert r.limit == first
+        assert synchronous_screen(blk, *gains, periods) == (r.abscissa, r.limit)
 
 
 def test_mode_screen_names_the_blocking_mode():
